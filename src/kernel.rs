@@ -1,0 +1,105 @@
+//! Quintic spline kernel (Morris 1997) with support 3h, as used by the paper (§2.2, h = 1.3 dx).
+
+use std::f64::consts::PI;
+
+/// The quintic spline W(r, h) and its radial derivative, normalised in D dimensions.
+#[derive(Clone, Copy, Debug)]
+pub struct Quintic<const D: usize> {
+    pub h: f64,
+    norm: f64,
+}
+
+impl<const D: usize> Quintic<D> {
+    pub fn new(h: f64) -> Self {
+        let norm = match D {
+            1 => 1.0 / (120.0 * h),
+            2 => 7.0 / (478.0 * PI * h * h),
+            3 => 1.0 / (120.0 * PI * h * h * h),
+            _ => panic!("quintic kernel defined for 1 ≤ D ≤ 3"),
+        };
+        Self { h, norm }
+    }
+
+    /// Radius beyond which W vanishes.
+    pub fn support(&self) -> f64 {
+        3.0 * self.h
+    }
+
+    pub fn w(&self, r: f64) -> f64 {
+        let q = r / self.h;
+        let p5 = |x: f64| if x > 0.0 { x.powi(5) } else { 0.0 };
+        self.norm * (p5(3.0 - q) - 6.0 * p5(2.0 - q) + 15.0 * p5(1.0 - q))
+    }
+
+    /// dW/dr.
+    pub fn dw_dr(&self, r: f64) -> f64 {
+        let q = r / self.h;
+        let p4 = |x: f64| if x > 0.0 { x.powi(4) } else { 0.0 };
+        self.norm / self.h * (-5.0 * p4(3.0 - q) + 30.0 * p4(2.0 - q) - 75.0 * p4(1.0 - q))
+    }
+
+    /// F(r) = (1/r) dW/dr, so that ∇_i W_ij = F r_ij. Finite as r → 0.
+    pub fn f(&self, r: f64) -> f64 {
+        if r < 1e-12 * self.h {
+            // Limit of dW/dr / r at 0: the second derivative at the origin.
+            let e = 1e-6 * self.h;
+            return self.dw_dr(e) / e;
+        }
+        self.dw_dr(r) / r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normalised_in_2d_by_quadrature() {
+        let k = Quintic::<2>::new(1.3);
+        let n = 400;
+        let r_max = k.support();
+        let dr = r_max / n as f64;
+        let integral: f64 = (0..n)
+            .map(|i| {
+                let r = (i as f64 + 0.5) * dr;
+                2.0 * PI * r * k.w(r) * dr
+            })
+            .sum();
+        assert!((integral - 1.0).abs() < 1e-4, "∫W dA = {integral}");
+    }
+
+    #[test]
+    fn normalised_in_3d_and_1d() {
+        let k3 = Quintic::<3>::new(0.7);
+        let k1 = Quintic::<1>::new(0.7);
+        let n = 2000;
+        let dr = k3.support() / n as f64;
+        let (mut i3, mut i1) = (0.0, 0.0);
+        for i in 0..n {
+            let r = (i as f64 + 0.5) * dr;
+            i3 += 4.0 * PI * r * r * k3.w(r) * dr;
+            i1 += 2.0 * k1.w(r) * dr;
+        }
+        assert!((i3 - 1.0).abs() < 1e-4 && (i1 - 1.0).abs() < 1e-4, "{i3} {i1}");
+    }
+
+    #[test]
+    fn derivative_matches_finite_difference_and_vanishes_at_support() {
+        let k = Quintic::<2>::new(1.0);
+        for &r in &[0.3, 0.99, 1.5, 2.2, 2.9] {
+            let e = 1e-6;
+            let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
+            assert!((fd - k.dw_dr(r)).abs() < 1e-7, "r={r}");
+        }
+        assert_eq!(k.w(3.0), 0.0);
+        assert_eq!(k.dw_dr(3.0), 0.0);
+        assert!(k.f(0.0).is_finite() && k.f(0.0) < 0.0);
+    }
+
+    #[test]
+    fn ratio_at_one_spacing() {
+        let dx = 1.0;
+        let k = Quintic::<2>::new(1.3 * dx);
+        assert!((k.w(dx) / k.w(0.0) - 0.5804).abs() < 1e-4);
+    }
+}

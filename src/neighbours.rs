@@ -1,0 +1,438 @@
+//! Neighbour search: a uniform cell grid (cell size ≥ kernel support) with a parallel counting
+//! sort, and a CSR pair list holding, for every pair, the displacement and the kernel values.
+//! Every kernel sum of a step reads this list; periodic wrapping is resolved once, here.
+
+use crate::kernel::Quintic;
+use crate::particles::Kind;
+use crate::vector::Vector;
+use rayon::prelude::*;
+
+/// The box particles live in, with optional periodic axes.
+#[derive(Clone, Copy, Debug)]
+pub struct Domain<const D: usize> {
+    pub min: Vector<D>,
+    pub max: Vector<D>,
+    pub periodic: [bool; D],
+}
+
+impl<const D: usize> Domain<D> {
+    pub fn length(&self) -> Vector<D> {
+        self.max - self.min
+    }
+
+    /// r_a − r_b, by the minimum image along periodic axes.
+    #[inline]
+    pub fn displacement(&self, a: &Vector<D>, b: &Vector<D>) -> Vector<D> {
+        let mut d = *a - *b;
+        for k in 0..D {
+            if self.periodic[k] {
+                let l = self.max[k] - self.min[k];
+                if d[k] > 0.5 * l {
+                    d[k] -= l;
+                } else if d[k] < -0.5 * l {
+                    d[k] += l;
+                }
+            }
+        }
+        d
+    }
+
+    /// Maps a position back into the box along periodic axes.
+    #[inline]
+    pub fn wrap(&self, p: &mut Vector<D>) {
+        for k in 0..D {
+            if self.periodic[k] {
+                let l = self.max[k] - self.min[k];
+                while p[k] < self.min[k] {
+                    p[k] += l;
+                }
+                while p[k] >= self.max[k] {
+                    p[k] -= l;
+                }
+            }
+        }
+    }
+
+    pub fn contains(&self, p: &Vector<D>) -> bool {
+        (0..D).all(|k| p[k] >= self.min[k] && p[k] <= self.max[k])
+    }
+}
+
+/// A particle outside the domain box (only possible along non-periodic axes).
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("particle {index} at {position:?} is outside the domain box")]
+pub struct OutsideDomain {
+    pub index: usize,
+    pub position: Vec<f64>,
+}
+
+/// Pairs (i, j) with |r_ij| < support, in CSR form: the neighbours of i are
+/// `offsets[i]..offsets[i + 1]`. i itself is not in its own list.
+#[derive(Default, Debug)]
+pub struct PairList<const D: usize> {
+    pub offsets: Vec<u32>,
+    pub neighbour: Vec<u32>,
+    /// r_ij = r_i − r_j (minimum image).
+    pub rij: Vec<Vector<D>>,
+    /// W(r_ij).
+    pub w: Vec<f64>,
+    /// F(r_ij) = (dW/dr)/r, so that ∇_i W_ij = F r_ij.
+    pub f: Vec<f64>,
+}
+
+impl<const D: usize> PairList<D> {
+    #[inline]
+    pub fn range(&self, i: usize) -> std::ops::Range<usize> {
+        self.offsets[i] as usize..self.offsets[i + 1] as usize
+    }
+    pub fn pair_count(&self) -> usize {
+        self.neighbour.len()
+    }
+}
+
+/// The cell grid and the pair list, reused between steps to avoid allocation.
+#[derive(Debug)]
+pub struct Neighbours<const D: usize> {
+    pub domain: Domain<D>,
+    cells: [usize; D],
+    cell_size: Vector<D>,
+    cell_of: Vec<u32>,
+    /// Particle indices sorted by cell.
+    sorted: Vec<u32>,
+    /// Start of each cell in `sorted` (length cells + 1).
+    cell_start: Vec<u32>,
+    pub pairs: PairList<D>,
+}
+
+const CHUNKS_PER_THREAD: usize = 4;
+
+struct SyncPtr<T>(*mut T);
+unsafe impl<T> Sync for SyncPtr<T> {}
+unsafe impl<T> Send for SyncPtr<T> {}
+impl<T> SyncPtr<T> {
+    /// # Safety
+    /// Callers write each index from exactly one thread.
+    #[inline]
+    unsafe fn write(&self, i: usize, v: T) {
+        unsafe { self.0.add(i).write(v) }
+    }
+}
+
+impl<const D: usize> Neighbours<D> {
+    /// A grid over `domain` with cells no smaller than `support`. Periodic axes need at least
+    /// three cells so that the minimum image is unique.
+    pub fn new(domain: Domain<D>, support: f64) -> Result<Self, String> {
+        let len = domain.length();
+        let mut cells = [1usize; D];
+        let mut cell_size = Vector::zero();
+        for k in 0..D {
+            if !(len[k] > 0.0) {
+                return Err(format!("domain has no extent along axis {k}"));
+            }
+            let n = (len[k] / support).floor().max(1.0) as usize;
+            if domain.periodic[k] && n < 3 {
+                return Err(format!(
+                    "periodic axis {k} is {:.4} long, less than three kernel supports ({:.4})",
+                    len[k],
+                    3.0 * support
+                ));
+            }
+            cells[k] = n;
+            cell_size[k] = len[k] / n as f64;
+        }
+        Ok(Self {
+            domain,
+            cells,
+            cell_size,
+            cell_of: Vec::new(),
+            sorted: Vec::new(),
+            cell_start: Vec::new(),
+            pairs: PairList::default(),
+        })
+    }
+
+    pub fn cell_count(&self) -> usize {
+        self.cells.iter().product()
+    }
+
+    fn cell_coords(&self, p: &Vector<D>) -> [usize; D] {
+        std::array::from_fn(|k| {
+            let c = ((p[k] - self.domain.min[k]) / self.cell_size[k]).floor();
+            (c.max(0.0) as usize).min(self.cells[k] - 1)
+        })
+    }
+
+    fn linear(&self, c: &[usize; D]) -> usize {
+        let mut id = 0;
+        for k in (0..D).rev() {
+            id = id * self.cells[k] + c[k];
+        }
+        id
+    }
+
+    /// Particle indices in cell order: the order to store particles in for locality.
+    pub fn cell_order(&self) -> &[u32] {
+        &self.sorted
+    }
+
+    /// Sorts particles into cells (parallel counting sort) and builds the pair list for every
+    /// particle whose kind is not `Dummy` (dummies need no sums of their own).
+    pub fn rebuild(
+        &mut self,
+        positions: &[Vector<D>],
+        kinds: &[Kind],
+        kernel: &Quintic<D>,
+    ) -> Result<(), OutsideDomain> {
+        let n = positions.len();
+        if let Some(index) = positions.iter().position(|p| !self.domain.contains(p)) {
+            return Err(OutsideDomain { index, position: positions[index].0.to_vec() });
+        }
+        self.counting_sort(positions);
+        self.build_pairs(positions, kinds, kernel);
+        debug_assert_eq!(self.pairs.offsets.len(), n + 1);
+        Ok(())
+    }
+
+    fn counting_sort(&mut self, positions: &[Vector<D>]) {
+        let n = positions.len();
+        let ncells = self.cell_count();
+        self.cell_of.resize(n, 0);
+        let this = &*self;
+        let ids: Vec<u32> =
+            positions.par_iter().map(|p| this.linear(&this.cell_coords(p)) as u32).collect();
+        self.cell_of = ids;
+
+        let chunks = (rayon::current_num_threads() * CHUNKS_PER_THREAD).max(1);
+        let chunk_len = n.div_ceil(chunks).max(1);
+        let cell_of = &self.cell_of;
+        // Per-chunk histograms, in parallel.
+        let mut hist: Vec<Vec<u32>> = cell_of
+            .par_chunks(chunk_len)
+            .map(|c| {
+                let mut h = vec![0u32; ncells];
+                for &id in c {
+                    h[id as usize] += 1;
+                }
+                h
+            })
+            .collect();
+        // Exclusive prefix over (cell, chunk) so that the sort is stable.
+        self.cell_start.clear();
+        self.cell_start.resize(ncells + 1, 0);
+        let mut running = 0u32;
+        for cell in 0..ncells {
+            self.cell_start[cell] = running;
+            for h in hist.iter_mut() {
+                let count = h[cell];
+                h[cell] = running;
+                running += count;
+            }
+        }
+        self.cell_start[ncells] = running;
+        self.sorted.resize(n, 0);
+        let out = SyncPtr(self.sorted.as_mut_ptr());
+        let out = &out;
+        self.cell_of.par_chunks(chunk_len).zip(hist.par_iter_mut()).enumerate().for_each(
+            |(chunk, (ids, offsets))| {
+                for (local, &id) in ids.iter().enumerate() {
+                    let slot = offsets[id as usize];
+                    offsets[id as usize] += 1;
+                    // Safety: each slot is handed out once by the exclusive prefix above.
+                    unsafe { out.write(slot as usize, (chunk * chunk_len + local) as u32) };
+                }
+            },
+        );
+    }
+
+    /// Calls `visit(j)` for every particle in the cells around `p` (each j once).
+    #[inline]
+    fn for_each_candidate(&self, p: &Vector<D>, mut visit: impl FnMut(usize)) {
+        let c = self.cell_coords(p);
+        let mut offset = [0i64; D];
+        let total = 3usize.pow(D as u32);
+        let mut seen = [usize::MAX; 27];
+        'outer: for combo in 0..total {
+            let mut rem = combo;
+            for o in offset.iter_mut() {
+                *o = (rem % 3) as i64 - 1;
+                rem /= 3;
+            }
+            let mut cc = [0usize; D];
+            for k in 0..D {
+                let v = c[k] as i64 + offset[k];
+                let nk = self.cells[k] as i64;
+                if v < 0 || v >= nk {
+                    if !self.domain.periodic[k] {
+                        continue 'outer;
+                    }
+                    cc[k] = v.rem_euclid(nk) as usize;
+                } else {
+                    cc[k] = v as usize;
+                }
+            }
+            let cell = self.linear(&cc);
+            // With few cells along a periodic axis, two offsets may land on one cell.
+            if seen[..combo].contains(&cell) {
+                continue;
+            }
+            seen[combo] = cell;
+            for s in self.cell_start[cell]..self.cell_start[cell + 1] {
+                visit(self.sorted[s as usize] as usize);
+            }
+        }
+    }
+
+    fn build_pairs(&mut self, positions: &[Vector<D>], kinds: &[Kind], kernel: &Quintic<D>) {
+        let n = positions.len();
+        let support2 = kernel.support() * kernel.support();
+        let domain = self.domain;
+        let this = &*self;
+        let counts: Vec<u32> = (0..n)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|i| {
+                if kinds[i] == Kind::Dummy {
+                    return 0;
+                }
+                let mut count = 0;
+                this.for_each_candidate(&positions[i], |j| {
+                    if j != i
+                        && domain.displacement(&positions[i], &positions[j]).norm_squared()
+                            < support2
+                    {
+                        count += 1;
+                    }
+                });
+                count
+            })
+            .collect();
+        let mut offsets = std::mem::take(&mut self.pairs.offsets);
+        offsets.clear();
+        offsets.reserve(n + 1);
+        let mut running = 0u32;
+        offsets.push(0);
+        for &c in &counts {
+            running += c;
+            offsets.push(running);
+        }
+        let total = running as usize;
+        let pairs = &mut self.pairs;
+        pairs.neighbour.resize(total, 0);
+        pairs.rij.resize(total, Vector::zero());
+        pairs.w.resize(total, 0.0);
+        pairs.f.resize(total, 0.0);
+        let nb = SyncPtr(pairs.neighbour.as_mut_ptr());
+        let rij = SyncPtr(pairs.rij.as_mut_ptr());
+        let w = SyncPtr(pairs.w.as_mut_ptr());
+        let f = SyncPtr(pairs.f.as_mut_ptr());
+        let (nb, rij, w, f) = (&nb, &rij, &w, &f);
+        let this = &*self;
+        let offsets_ref = &offsets;
+        (0..n).into_par_iter().with_min_len(256).for_each(|i| {
+            if kinds[i] == Kind::Dummy {
+                return;
+            }
+            let mut slot = offsets_ref[i] as usize;
+            this.for_each_candidate(&positions[i], |j| {
+                if j == i {
+                    return;
+                }
+                let d = domain.displacement(&positions[i], &positions[j]);
+                let r2 = d.norm_squared();
+                if r2 < support2 {
+                    let r = r2.sqrt();
+                    // Safety: slots offsets[i]..offsets[i+1] belong to particle i alone.
+                    unsafe {
+                        nb.write(slot, j as u32);
+                        rij.write(slot, d);
+                        w.write(slot, kernel.w(r));
+                        f.write(slot, kernel.f(r));
+                    }
+                    slot += 1;
+                }
+            });
+        });
+        self.pairs.offsets = offsets;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lattice(nx: usize, ny: usize, dx: f64) -> Vec<Vector<2>> {
+        let mut v = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                v.push(Vector([(i as f64 + 0.5) * dx, (j as f64 + 0.5) * dx]));
+            }
+        }
+        v
+    }
+
+    fn brute_force(p: &[Vector<2>], domain: &Domain<2>, support: f64) -> Vec<Vec<usize>> {
+        (0..p.len())
+            .map(|i| {
+                let mut v: Vec<usize> = (0..p.len())
+                    .filter(|&j| j != i && domain.displacement(&p[i], &p[j]).norm() < support)
+                    .collect();
+                v.sort();
+                v
+            })
+            .collect()
+    }
+
+    #[test]
+    fn matches_brute_force_with_and_without_periodicity() {
+        let dx = 0.1;
+        let kernel = Quintic::<2>::new(1.3 * dx);
+        let mut pos = lattice(20, 15, dx);
+        // Jitter deterministically so that distances are not all on the lattice.
+        for (k, p) in pos.iter_mut().enumerate() {
+            p[0] += 0.02 * ((k * 7919) % 13) as f64 / 13.0;
+            p[1] += 0.02 * ((k * 104729) % 11) as f64 / 11.0;
+        }
+        for periodic in [[false, false], [true, false], [true, true]] {
+            let domain = Domain { min: Vector([0.0, 0.0]), max: Vector([2.0, 1.5]), periodic };
+            let kinds = vec![Kind::Fluid; pos.len()];
+            let mut nb = Neighbours::new(domain, kernel.support()).unwrap();
+            nb.rebuild(&pos, &kinds, &kernel).unwrap();
+            let reference = brute_force(&pos, &domain, kernel.support());
+            for (i, expected) in reference.iter().enumerate() {
+                let mut got: Vec<usize> =
+                    nb.pairs.range(i).map(|s| nb.pairs.neighbour[s] as usize).collect();
+                got.sort();
+                assert_eq!(&got, expected, "particle {i}, periodic {periodic:?}");
+            }
+            let order = nb.cell_order();
+            let mut sorted = order.to_vec();
+            sorted.sort();
+            assert_eq!(sorted, (0..pos.len() as u32).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
+    fn interior_lattice_particle_has_44_neighbours() {
+        let dx = 1.0;
+        let kernel = Quintic::<2>::new(1.3 * dx);
+        let pos = lattice(21, 21, dx);
+        let domain =
+            Domain { min: Vector([0.0, 0.0]), max: Vector([21.0, 21.0]), periodic: [false; 2] };
+        let mut nb = Neighbours::new(domain, kernel.support()).unwrap();
+        nb.rebuild(&pos, &vec![Kind::Fluid; pos.len()], &kernel).unwrap();
+        let centre = 10 * 21 + 10;
+        assert_eq!(nb.pairs.range(centre).len(), 44);
+    }
+
+    #[test]
+    fn particle_outside_the_box_is_reported() {
+        let kernel = Quintic::<2>::new(0.13);
+        let domain =
+            Domain { min: Vector([0.0, 0.0]), max: Vector([1.0, 1.0]), periodic: [false; 2] };
+        let mut nb = Neighbours::new(domain, kernel.support()).unwrap();
+        let err = nb
+            .rebuild(&[Vector([0.5, 0.5]), Vector([1.5, 0.5])], &[Kind::Fluid; 2], &kernel)
+            .unwrap_err();
+        assert_eq!(err.index, 1);
+    }
+}

@@ -1,0 +1,161 @@
+//! Particle data as structure-of-arrays. No algorithms live here beyond bookkeeping.
+
+use crate::vector::Vector;
+
+/// What a particle is. Fluid particles move with the flow; wall particles form the wall layer
+/// and are unknowns of the pressure Poisson equation; dummy particles fill the kernel support
+/// behind the wall and take their pressure from their wall particle (Koshizuka et al. 1998).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Kind {
+    Fluid = 0,
+    Wall = 1,
+    Dummy = 2,
+}
+
+/// All per-particle state. Mass is `density × volume` and never changes.
+#[derive(Clone, Debug, Default)]
+pub struct Particles<const D: usize> {
+    /// Stable identity, kept through reordering.
+    pub id: Vec<u32>,
+    pub kind: Vec<Kind>,
+    /// Material index (into the case's material list). Walls carry the material whose density
+    /// extrapolates pressure into their dummy layers.
+    pub phase: Vec<u16>,
+    pub position: Vec<Vector<D>>,
+    pub velocity: Vec<Vector<D>>,
+    pub pressure: Vec<f64>,
+    /// Density in kg/m³.
+    pub density: Vec<f64>,
+    /// Volume m/ρ in m^D.
+    pub volume: Vec<f64>,
+    /// Free-surface flag from the divergence of position.
+    pub free_surface: Vec<bool>,
+    /// Divergence of position ∇·r (≈ D in the bulk).
+    pub div_position: Vec<f64>,
+    /// Wall body index for wall and dummy particles (unused for fluid).
+    pub wall_body: Vec<u16>,
+    /// For a dummy particle: index of the wall particle it takes its pressure from. For a wall
+    /// particle: its own index. Unused for fluid.
+    pub wall_owner: Vec<u32>,
+    /// Unit wall normal pointing into the fluid (wall and dummy particles).
+    pub wall_normal: Vec<Vector<D>>,
+    /// The nearest point on the wall surface (wall and dummy particles).
+    pub wall_point: Vec<Vector<D>>,
+}
+
+/// One particle's initial values, for building.
+#[derive(Clone, Copy, Debug)]
+pub struct NewParticle<const D: usize> {
+    pub kind: Kind,
+    pub phase: u16,
+    pub position: Vector<D>,
+    pub velocity: Vector<D>,
+    pub density: f64,
+    pub volume: f64,
+    pub wall_body: u16,
+    pub wall_normal: Vector<D>,
+    pub wall_point: Vector<D>,
+}
+
+impl<const D: usize> Particles<D> {
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// Appends a particle; a wall particle owns itself, a dummy's owner is set later.
+    pub fn push(&mut self, p: NewParticle<D>) {
+        let index = self.len() as u32;
+        self.id.push(index);
+        self.kind.push(p.kind);
+        self.phase.push(p.phase);
+        self.position.push(p.position);
+        self.velocity.push(p.velocity);
+        self.pressure.push(0.0);
+        self.density.push(p.density);
+        self.volume.push(p.volume);
+        self.free_surface.push(false);
+        self.div_position.push(D as f64);
+        self.wall_body.push(p.wall_body);
+        self.wall_owner.push(index);
+        self.wall_normal.push(p.wall_normal);
+        self.wall_point.push(p.wall_point);
+    }
+
+    pub fn mass(&self, i: usize) -> f64 {
+        self.density[i] * self.volume[i]
+    }
+
+    pub fn count(&self, kind: Kind) -> usize {
+        self.kind.iter().filter(|&&k| k == kind).count()
+    }
+
+    /// Reorders every array so that new index `n` holds old particle `order[n]`, and remaps the
+    /// wall-owner indices accordingly.
+    pub fn permute(&mut self, order: &[u32]) {
+        assert_eq!(order.len(), self.len());
+        fn gather<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            let new: Vec<T> = order.iter().map(|&o| v[o as usize]).collect();
+            *v = new;
+        }
+        let mut new_index_of_old = vec![0u32; order.len()];
+        for (new, &old) in order.iter().enumerate() {
+            new_index_of_old[old as usize] = new as u32;
+        }
+        gather(&mut self.id, order);
+        gather(&mut self.kind, order);
+        gather(&mut self.phase, order);
+        gather(&mut self.position, order);
+        gather(&mut self.velocity, order);
+        gather(&mut self.pressure, order);
+        gather(&mut self.density, order);
+        gather(&mut self.volume, order);
+        gather(&mut self.free_surface, order);
+        gather(&mut self.div_position, order);
+        gather(&mut self.wall_body, order);
+        gather(&mut self.wall_owner, order);
+        gather(&mut self.wall_normal, order);
+        gather(&mut self.wall_point, order);
+        for owner in &mut self.wall_owner {
+            *owner = new_index_of_old[*owner as usize];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn particle(kind: Kind, x: f64) -> NewParticle<2> {
+        NewParticle {
+            kind,
+            phase: 0,
+            position: Vector([x, 0.0]),
+            velocity: Vector::zero(),
+            density: 1000.0,
+            volume: 1.0,
+            wall_body: 0,
+            wall_normal: Vector::zero(),
+            wall_point: Vector::zero(),
+        }
+    }
+
+    #[test]
+    fn permute_keeps_identity_and_remaps_owners() {
+        let mut p = Particles::<2>::default();
+        p.push(particle(Kind::Wall, 0.0));
+        p.push(particle(Kind::Dummy, 1.0));
+        p.push(particle(Kind::Fluid, 2.0));
+        p.wall_owner[1] = 0;
+        p.permute(&[2, 1, 0]);
+        assert_eq!(p.id, vec![2, 1, 0]);
+        assert_eq!(p.kind, vec![Kind::Fluid, Kind::Dummy, Kind::Wall]);
+        // The dummy (now index 1) points at the wall, now at index 2.
+        assert_eq!(p.wall_owner[1], 2);
+        assert_eq!(p.position[0][0], 2.0);
+    }
+}
