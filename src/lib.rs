@@ -2,6 +2,12 @@
 //! Stansby & Rogers (2017), Proc. R. Soc. A 473:20160674.
 
 pub mod kernel;
+pub mod linalg;
 pub mod neighbours;
+pub mod output;
 pub mod particles;
+pub mod plot;
 pub mod vector;
+pub mod physics;
+pub mod state;
+pub mod step;

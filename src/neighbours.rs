@@ -126,7 +126,7 @@ impl<const D: usize> Neighbours<D> {
         let mut cells = [1usize; D];
         let mut cell_size = Vector::zero();
         for k in 0..D {
-            if !(len[k] > 0.0) {
+            if len[k].is_nan() || len[k] <= 0.0 {
                 return Err(format!("domain has no extent along axis {k}"));
             }
             let n = (len[k] / support).floor().max(1.0) as usize;

@@ -1,0 +1,338 @@
+//! The case file: plain serde data, every key documented in `docs/case-format.md`.
+//! Unknown keys are errors everywhere (`deny_unknown_fields`).
+
+use crate::state::WallCondition;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// Short identifier, used in outputs.
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub particles: ParticleSettings,
+    pub time: TimeSettings,
+    #[serde(default)]
+    pub physics: PhysicsSettings,
+    #[serde(default)]
+    pub domain: Option<DomainSettings>,
+    #[serde(default)]
+    pub solver: SolverSettings,
+    #[serde(default)]
+    pub shifting: ShiftingSettings,
+    #[serde(default)]
+    pub free_surface: FreeSurfaceSettings,
+    pub materials: BTreeMap<String, MaterialSpec>,
+    #[serde(default)]
+    pub fluid: Vec<FluidBlock>,
+    #[serde(default)]
+    pub wall: Vec<WallSpec>,
+    #[serde(default)]
+    pub output: OutputSettings,
+    #[serde(default)]
+    pub probe: Vec<ProbeSpec>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSettings {
+    /// Initial particle spacing dx in m.
+    pub dx: f64,
+    /// Smoothing length over spacing, h/dx (paper: 1.3).
+    #[serde(default = "defaults::smoothing_ratio")]
+    pub smoothing_ratio: f64,
+    /// Steps between re-sorting the particle arrays into cell order.
+    #[serde(default = "defaults::reorder_interval")]
+    pub reorder_interval: usize,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSettings {
+    /// Simulated end time in s.
+    pub end: f64,
+    #[serde(default = "defaults::cfl")]
+    pub cfl: f64,
+    #[serde(default = "defaults::viscous_number")]
+    pub viscous_number: f64,
+    #[serde(default = "defaults::force_number")]
+    pub force_number: f64,
+    /// Largest time step in s.
+    #[serde(default = "defaults::dt_max")]
+    pub dt_max: f64,
+    /// A step smaller than this stops the run as unstable, in s.
+    #[serde(default = "defaults::dt_min")]
+    pub dt_min: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsSettings {
+    /// Body force per unit mass in m/s² (gravity, or a driving force).
+    #[serde(default = "defaults::gravity")]
+    pub gravity: [f64; 2],
+}
+
+impl Default for PhysicsSettings {
+    fn default() -> Self {
+        Self { gravity: defaults::gravity() }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSettings {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+    #[serde(default)]
+    pub periodic: [bool; 2],
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSettings {
+    /// Relative residual ‖b − Ax‖/‖b‖ at which the PPE is solved.
+    #[serde(default = "defaults::tolerance")]
+    pub tolerance: f64,
+    #[serde(default = "defaults::max_iterations")]
+    pub max_iterations: usize,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self { tolerance: defaults::tolerance(), max_iterations: defaults::max_iterations() }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShiftingSettings {
+    #[serde(default = "defaults::yes")]
+    pub enabled: bool,
+    /// A in D = A h |u| Δt (paper eq. 11: 2).
+    #[serde(default = "defaults::shifting_a")]
+    pub a: f64,
+    /// D0 in units of h² (paper: 0.01).
+    #[serde(default = "defaults::shifting_d0")]
+    pub d0: f64,
+    /// Largest shift per step in units of dx.
+    #[serde(default = "defaults::shifting_cap")]
+    pub cap: f64,
+    /// Anti-clumping coefficient R and exponent n of the concentration gradient.
+    #[serde(default = "defaults::tensile_r")]
+    pub tensile_r: f64,
+    #[serde(default = "defaults::tensile_n")]
+    pub tensile_n: i32,
+    /// Band above the free-surface threshold (in ∇·r) with tangential-only shifting.
+    #[serde(default = "defaults::band")]
+    pub band: f64,
+}
+
+impl Default for ShiftingSettings {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            a: defaults::shifting_a(),
+            d0: defaults::shifting_d0(),
+            cap: defaults::shifting_cap(),
+            tensile_r: defaults::tensile_r(),
+            tensile_n: defaults::tensile_n(),
+            band: defaults::band(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FreeSurfaceSettings {
+    /// Threshold on ∇·r below which a particle is on the free surface (2D: 1.5).
+    #[serde(default = "defaults::fs_threshold")]
+    pub threshold: f64,
+}
+
+impl Default for FreeSurfaceSettings {
+    fn default() -> Self {
+        Self { threshold: defaults::fs_threshold() }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    /// kg/m³
+    pub density: f64,
+    /// Dynamic viscosity in Pa·s.
+    pub viscosity: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Shape {
+    /// Axis-aligned rectangle.
+    Rectangle { min: [f64; 2], max: [f64; 2] },
+    /// Simple polygon, vertices in order.
+    Polygon { vertices: Vec<[f64; 2]> },
+    /// Circular segment: the region between the chord `start`→`end` and a circular arc bulging
+    /// `thickness` to the left of the chord (the landslide on its slope).
+    CircularSegment { start: [f64; 2], end: [f64; 2], thickness: f64 },
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidBlock {
+    pub material: String,
+    #[serde(flatten)]
+    pub shape: Shape,
+    #[serde(default)]
+    pub velocity: Option<VelocityField>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum VelocityField {
+    Uniform { value: [f64; 2] },
+    /// u = −U cos(2πx/λ) sin(2πy/λ), v = U sin(2πx/λ) cos(2πy/λ).
+    TaylorGreen { amplitude: f64, wavelength: f64 },
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    Left,
+    Right,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    pub name: String,
+    /// Polyline vertices in m.
+    pub points: Vec<[f64; 2]>,
+    /// Side of the polyline (looking along it) where the fluid is.
+    pub fluid_side: Side,
+    /// Particle layers: one wall layer plus dummies; 4 fill the 3h support at h = 1.3 dx.
+    #[serde(default = "defaults::layers")]
+    pub layers: usize,
+    #[serde(default = "defaults::no_slip")]
+    pub condition: WallCondition,
+    /// Constant wall velocity in m/s.
+    #[serde(default)]
+    pub velocity: [f64; 2],
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSettings {
+    /// Interval between particle frames in s.
+    #[serde(default = "defaults::frame_interval")]
+    pub interval: f64,
+    /// Interval between probe samples in s (0: every step).
+    #[serde(default = "defaults::probe_interval")]
+    pub probe_interval: f64,
+    /// Write particle frames (VTU) at all.
+    #[serde(default = "defaults::yes")]
+    pub frames: bool,
+}
+
+impl Default for OutputSettings {
+    fn default() -> Self {
+        Self { interval: defaults::frame_interval(), probe_interval: defaults::probe_interval(), frames: true }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ProbeSpec {
+    /// Free-surface elevation at x (wave gauge).
+    Elevation { name: String, x: f64 },
+    /// Pressure at a point (Shepard interpolation).
+    Pressure { name: String, point: [f64; 2] },
+    /// Largest x reached by a material's particles (surge front).
+    Front { name: String, material: String },
+    /// Velocity along a line at chosen times.
+    VelocityProfile { name: String, start: [f64; 2], end: [f64; 2], points: usize, times: Vec<f64> },
+}
+
+impl ProbeSpec {
+    pub fn name(&self) -> &str {
+        match self {
+            ProbeSpec::Elevation { name, .. }
+            | ProbeSpec::Pressure { name, .. }
+            | ProbeSpec::Front { name, .. }
+            | ProbeSpec::VelocityProfile { name, .. } => name,
+        }
+    }
+}
+
+/// Default values, one function per key (serde needs functions).
+pub mod defaults {
+    use crate::state::WallCondition;
+    pub fn smoothing_ratio() -> f64 {
+        1.3
+    }
+    pub fn reorder_interval() -> usize {
+        20
+    }
+    pub fn cfl() -> f64 {
+        0.2
+    }
+    pub fn viscous_number() -> f64 {
+        0.125
+    }
+    pub fn force_number() -> f64 {
+        0.25
+    }
+    pub fn dt_max() -> f64 {
+        0.01
+    }
+    pub fn dt_min() -> f64 {
+        1e-10
+    }
+    pub fn gravity() -> [f64; 2] {
+        [0.0, -9.81]
+    }
+    pub fn tolerance() -> f64 {
+        1e-6
+    }
+    pub fn max_iterations() -> usize {
+        4000
+    }
+    pub fn yes() -> bool {
+        true
+    }
+    pub fn shifting_a() -> f64 {
+        2.0
+    }
+    pub fn shifting_d0() -> f64 {
+        0.01
+    }
+    pub fn shifting_cap() -> f64 {
+        0.2
+    }
+    pub fn tensile_r() -> f64 {
+        0.2
+    }
+    pub fn tensile_n() -> i32 {
+        4
+    }
+    pub fn band() -> f64 {
+        0.2
+    }
+    pub fn fs_threshold() -> f64 {
+        1.5
+    }
+    pub fn layers() -> usize {
+        4
+    }
+    pub fn no_slip() -> WallCondition {
+        WallCondition::NoSlip
+    }
+    pub fn frame_interval() -> f64 {
+        0.05
+    }
+    pub fn probe_interval() -> f64 {
+        0.0
+    }
+}

@@ -1,0 +1,12 @@
+//! Output: VTK XML frames (.vtu), the ParaView time collection (.pvd) and probe CSV files.
+//! Every whole-file writer goes through [`write_atomic`], so a crash never leaves a torn file.
+
+pub mod atomic;
+pub mod csv;
+pub mod pvd;
+pub mod vtu;
+
+pub use atomic::write_atomic;
+pub use csv::{CsvWriter, write_table};
+pub use pvd::PvdWriter;
+pub use vtu::{Field, FieldData, encode_vtu, write_particles, write_vtu};

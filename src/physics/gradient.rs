@@ -1,0 +1,69 @@
+//! Kernel-gradient correction and gradients of particle fields.
+//!
+//! L_i = (Σ_j V_j r_ji ⊗ ∇_i W_ij)⁻¹ makes the difference-form gradient
+//! Σ_j V_j (f_j − f_i) L_i ∇_i W_ij exact for linear fields (Bonet & Lok 1999).
+
+use crate::neighbours::PairList;
+use crate::particles::{Kind, Particles};
+use crate::vector::{Matrix, Vector};
+use rayon::prelude::*;
+
+/// Below this determinant of the uncorrected moment matrix (1 in the bulk) the correction is
+/// ill-conditioned (splash, corners) and the identity is used instead.
+pub const MIN_MOMENT_DETERMINANT: f64 = 0.1;
+
+pub fn correction_matrices<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    out: &mut Vec<Matrix<D>>,
+) {
+    out.resize(p.len(), Matrix::identity());
+    out.par_iter_mut().enumerate().for_each(|(i, l)| {
+        if p.kind[i] == Kind::Dummy {
+            *l = Matrix::identity();
+            return;
+        }
+        let mut m = Matrix::zero();
+        for k in pairs.range(i) {
+            let j = pairs.neighbour[k] as usize;
+            let r = pairs.rij[k];
+            // r_ji ⊗ ∇_i W_ij = −F r_ij ⊗ r_ij
+            m = m.add(&r.outer(&r).scale(-p.volume[j] * pairs.f[k]));
+        }
+        *l = if m.determinant() > MIN_MOMENT_DETERMINANT {
+            m.inverse().unwrap_or_else(Matrix::identity)
+        } else {
+            Matrix::identity()
+        };
+    });
+}
+
+/// Corrected kernel gradient L_i ∇_i W_ij for pair slot k of particle i.
+#[inline]
+pub fn corrected_grad<const D: usize>(l: &Matrix<D>, pairs: &PairList<D>, k: usize) -> Vector<D> {
+    l.mul_vec(&(pairs.rij[k] * pairs.f[k]))
+}
+
+/// ∇v for a vector field: out[i][a][b] = ∂v_a/∂x_b, using `value_of(j)` for neighbour values.
+pub fn vector_gradient<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    correction: &[Matrix<D>],
+    value_of: impl Fn(usize, usize) -> Vector<D> + Sync,
+    out: &mut Vec<Matrix<D>>,
+) {
+    out.resize(p.len(), Matrix::zero());
+    out.par_iter_mut().enumerate().for_each(|(i, g)| {
+        *g = Matrix::zero();
+        if p.kind[i] != Kind::Fluid {
+            return;
+        }
+        let vi = value_of(i, i);
+        for k in pairs.range(i) {
+            let j = pairs.neighbour[k] as usize;
+            let dv = value_of(i, j) - vi;
+            let gw = corrected_grad(&correction[i], pairs, k);
+            *g = g.add(&dv.outer(&gw).scale(p.volume[j]));
+        }
+    });
+}

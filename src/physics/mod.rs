@@ -1,0 +1,11 @@
+//! One module per piece of physics, each named for what it computes. The step calls them in
+//! the order of the paper's algorithm (§2.2); see `crate::step`.
+
+pub mod advect;
+pub mod free_surface;
+pub mod gradient;
+pub mod pressure;
+pub mod shifting;
+pub mod timestep;
+pub mod viscosity;
+pub mod walls;

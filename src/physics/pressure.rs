@@ -1,0 +1,319 @@
+//! Projection: the pressure Poisson equation (paper eqs. 7–8) with the Shao & Lo (2003)
+//! Laplacian, solved by BiCGSTAB, then the velocity correction uⁿ⁺¹ = u* − Δt ∇p/ρ (eq. 9).
+//!
+//! Unknowns are the fluid particles and the wall-layer particles. Free-surface particles are
+//! Dirichlet rows (p = 0). Dummy particles are not unknowns: wherever one appears, its pressure
+//! is its wall particle's plus the Neumann condition ∂p/∂n = ρ(ũ* − u_wall)·n/Δt continued
+//! through the wall, which is the hydrostatic pressure at rest. Wall rows carry the same
+//! Laplacian with no source, so the wall layer is the harmonic continuation of the fluid.
+
+use crate::linalg::{BiCgStab, CsrMatrix, SolveError, SolveReport};
+use crate::neighbours::PairList;
+use crate::particles::{Kind, Particles};
+use crate::physics::gradient::corrected_grad;
+use crate::physics::walls;
+use crate::state::State;
+use crate::vector::{Matrix, Vector};
+use rayon::prelude::*;
+
+const NO_ROW: u32 = u32::MAX;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum RowKind {
+    /// Interior fluid: Laplacian = ∇·u*/Δt.
+    Fluid,
+    /// Wall layer: Laplacian = 0.
+    Wall,
+    /// p = 0: free-surface fluid, or wall particles with no fluid near them.
+    Dirichlet,
+}
+
+/// The PPE system and its work arrays, kept between steps.
+#[derive(Default, Debug)]
+pub struct Ppe {
+    pub matrix: CsrMatrix,
+    pub rhs: Vec<f64>,
+    pub solution: Vec<f64>,
+    row_of: Vec<u32>,
+    particle_of_row: Vec<u32>,
+    row_kind: Vec<RowKind>,
+    /// ρ(ũ* − u_wall)·n/Δt at each wall particle.
+    normal_gradient: Vec<f64>,
+    /// ∇·u* at each particle.
+    pub divergence: Vec<f64>,
+    solver: BiCgStab,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PpeStats {
+    pub iterations: usize,
+    pub relative_residual: f64,
+    pub unknowns: usize,
+    /// True when no Dirichlet row existed and one pressure was pinned.
+    pub pinned: bool,
+}
+
+/// ∇·u* with walls as zero-gradient ghosts (their flux enters through the Neumann condition).
+fn divergence<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, l: &[Matrix<D>], u: &[Vector<D>], out: &mut Vec<f64>) {
+    out.resize(p.len(), 0.0);
+    out.par_iter_mut().enumerate().for_each(|(i, d)| {
+        *d = 0.0;
+        if p.kind[i] != Kind::Fluid {
+            return;
+        }
+        for k in pairs.range(i) {
+            let j = pairs.neighbour[k] as usize;
+            if p.kind[j] == Kind::Fluid {
+                *d += p.volume[j] * (u[j] - u[i]).dot(&corrected_grad(&l[i], pairs, k));
+            }
+        }
+    });
+}
+
+/// ρ̃ (ũ* − u_wall)·n/Δt at wall particles, with Shepard averages over fluid neighbours;
+/// `None` marks a wall particle with no fluid neighbour.
+fn wall_normal_gradient<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, u: &[Vector<D>], dt: f64, out: &mut Vec<f64>, has_fluid: &mut Vec<bool>) {
+    out.resize(p.len(), 0.0);
+    has_fluid.resize(p.len(), false);
+    out.par_iter_mut().zip(has_fluid.par_iter_mut()).enumerate().for_each(|(i, (g, any))| {
+        *g = 0.0;
+        *any = false;
+        if p.kind[i] != Kind::Wall {
+            return;
+        }
+        let (mut wsum, mut rho, mut vel) = (0.0, 0.0, Vector::<D>::zero());
+        for k in pairs.range(i) {
+            let j = pairs.neighbour[k] as usize;
+            if p.kind[j] == Kind::Fluid {
+                let w = p.volume[j] * pairs.w[k];
+                wsum += w;
+                rho += w * p.density[j];
+                vel += u[j] * w;
+            }
+        }
+        if wsum > 0.0 {
+            *any = true;
+            *g = (rho / wsum) * ((vel / wsum) - u[i]).dot(&p.wall_normal[i]) / dt;
+        }
+    });
+}
+
+impl Ppe {
+    /// Solves for pⁿ⁺¹ (written into `s.particles.pressure`, warm-started from it) and
+    /// corrects the velocity of fluid particles to uⁿ⁺¹ = u* − Δt ∇p/ρ.
+    pub fn project<const D: usize>(
+        &mut self,
+        s: &mut State<D>,
+        pairs: &PairList<D>,
+        l: &[Matrix<D>],
+        u_star: &[Vector<D>],
+        dt: f64,
+    ) -> Result<PpeStats, SolveError> {
+        let p = &s.particles;
+        let n = p.len();
+        divergence(p, pairs, l, u_star, &mut self.divergence);
+        let mut has_fluid = Vec::new();
+        wall_normal_gradient(p, pairs, u_star, dt, &mut self.normal_gradient, &mut has_fluid);
+
+        // Rows: every fluid and wall particle.
+        self.row_of.clear();
+        self.row_of.resize(n, NO_ROW);
+        self.particle_of_row.clear();
+        self.row_kind.clear();
+        for i in 0..n {
+            let kind = match p.kind[i] {
+                Kind::Dummy => continue,
+                Kind::Fluid if p.free_surface[i] => RowKind::Dirichlet,
+                Kind::Fluid => RowKind::Fluid,
+                Kind::Wall if has_fluid[i] => RowKind::Wall,
+                Kind::Wall => RowKind::Dirichlet,
+            };
+            self.row_of[i] = self.particle_of_row.len() as u32;
+            self.particle_of_row.push(i as u32);
+            self.row_kind.push(kind);
+        }
+        let rows = self.particle_of_row.len();
+        let mut pinned = false;
+        if !self.row_kind.contains(&RowKind::Dirichlet) {
+            // Pure Neumann problem: fix the level by pinning the first fluid particle.
+            if let Some(r) = self.row_kind.iter().position(|&k| k == RowKind::Fluid) {
+                self.row_kind[r] = RowKind::Dirichlet;
+                pinned = true;
+            }
+        }
+        let eta2 = s.eta2();
+        let row_of = &self.row_of;
+        let normal_gradient = &self.normal_gradient;
+        let divergence = &self.divergence;
+        let row_kind = &self.row_kind;
+        let particle_of_row = &self.particle_of_row;
+
+        // One row: merged (column, value) entries and the right-hand side.
+        let build_row = |r: usize, entries: &mut Vec<(u32, f64)>| -> f64 {
+            entries.clear();
+            let i = particle_of_row[r] as usize;
+            if row_kind[r] == RowKind::Dirichlet {
+                entries.push((r as u32, 1.0));
+                return 0.0;
+            }
+            let mut diag = 0.0;
+            let mut rhs = if row_kind[r] == RowKind::Fluid { -divergence[i] / dt } else { 0.0 };
+            for k in pairs.range(i) {
+                let j = pairs.neighbour[k] as usize;
+                let r2 = pairs.rij[k].norm_squared();
+                let rho_sum = p.density[i] + p.density[j];
+                // a = −m_j 8/(ρ_i+ρ_j)² (r·∇W)/(r²+η²) ≥ 0
+                let a = -p.mass(j) * 8.0 / (rho_sum * rho_sum) * pairs.f[k] * r2 / (r2 + eta2);
+                let (col, offset) = if p.kind[j] == Kind::Dummy {
+                    let w = p.wall_owner[j] as usize;
+                    (row_of[w], walls::dummy_pressure_offset(p, j, normal_gradient[w]))
+                } else {
+                    (row_of[j], 0.0)
+                };
+                diag += a;
+                rhs += a * offset;
+                entries.push((col, -a));
+            }
+            entries.push((r as u32, diag));
+            entries.sort_unstable_by_key(|e| e.0);
+            let mut merged = 0;
+            for e in 0..entries.len() {
+                if merged > 0 && entries[merged - 1].0 == entries[e].0 {
+                    entries[merged - 1].1 += entries[e].1;
+                } else {
+                    entries[merged] = entries[e];
+                    merged += 1;
+                }
+            }
+            entries.truncate(merged);
+            rhs
+        };
+
+        // Two passes: count entries per row, then fill.
+        let counts: Vec<u32> = (0..rows)
+            .into_par_iter()
+            .with_min_len(256)
+            .map_init(Vec::new, |e, r| {
+                build_row(r, e);
+                e.len() as u32
+            })
+            .collect();
+        let m = &mut self.matrix;
+        m.row_start.clear();
+        m.row_start.push(0);
+        let mut total = 0u32;
+        for c in &counts {
+            total += c;
+            m.row_start.push(total);
+        }
+        m.col.resize(total as usize, 0);
+        m.val.resize(total as usize, 0.0);
+        self.rhs.resize(rows, 0.0);
+        {
+            let mut col_chunks: Vec<&mut [u32]> = Vec::with_capacity(rows);
+            let mut val_chunks: Vec<&mut [f64]> = Vec::with_capacity(rows);
+            let (mut cols, mut vals) = (&mut m.col[..], &mut m.val[..]);
+            for &c in &counts {
+                let (a, b) = cols.split_at_mut(c as usize);
+                col_chunks.push(a);
+                cols = b;
+                let (a, b) = vals.split_at_mut(c as usize);
+                val_chunks.push(a);
+                vals = b;
+            }
+            col_chunks
+                .into_par_iter()
+                .zip(val_chunks)
+                .zip(self.rhs.par_iter_mut())
+                .enumerate()
+                .with_min_len(256)
+                .for_each_init(Vec::new, |e, (r, ((cols, vals), rhs))| {
+                    *rhs = build_row(r, e);
+                    for (slot, &(c, v)) in e.iter().enumerate() {
+                        cols[slot] = c;
+                        vals[slot] = v;
+                    }
+                });
+        }
+        if pinned {
+            // Make the Neumann problem compatible before pinning.
+            let (sum, count) = self
+                .row_kind
+                .iter()
+                .zip(&self.rhs)
+                .filter(|(k, _)| **k != RowKind::Dirichlet)
+                .fold((0.0, 0usize), |(s, c), (_, v)| (s + v, c + 1));
+            let mean = if count > 0 { sum / count as f64 } else { 0.0 };
+            for (k, v) in self.row_kind.iter().zip(self.rhs.iter_mut()) {
+                *v = if *k == RowKind::Dirichlet { 0.0 } else { *v - mean };
+            }
+        }
+
+        // Warm start from the previous pressure.
+        self.solution.resize(rows, 0.0);
+        for (r, x) in self.solution.iter_mut().enumerate() {
+            *x = if self.row_kind[r] == RowKind::Dirichlet { 0.0 } else { p.pressure[self.particle_of_row[r] as usize] };
+        }
+        let SolveReport { iterations, relative_residual } = self.solver.solve(
+            &self.matrix,
+            &self.rhs,
+            &mut self.solution,
+            s.settings.ppe_tolerance,
+            s.settings.ppe_max_iterations,
+        )?;
+
+        self.write_pressures(&mut s.particles);
+        correct_velocity(&mut s.particles, pairs, l, u_star, dt);
+        Ok(PpeStats { iterations, relative_residual, unknowns: rows, pinned })
+    }
+
+    fn write_pressures<const D: usize>(&self, p: &mut Particles<D>) {
+        let n = p.len();
+        for i in 0..n {
+            let r = self.row_of[i];
+            if r != NO_ROW {
+                p.pressure[i] = self.solution[r as usize];
+            }
+        }
+        let dummy: Vec<f64> = (0..n)
+            .into_par_iter()
+            .map(|d| {
+                if p.kind[d] != Kind::Dummy {
+                    return 0.0;
+                }
+                let w = p.wall_owner[d] as usize;
+                p.pressure[w] + walls::dummy_pressure_offset(p, d, self.normal_gradient[w])
+            })
+            .collect();
+        for d in 0..n {
+            if p.kind[d] == Kind::Dummy {
+                p.pressure[d] = dummy[d];
+            }
+        }
+    }
+}
+
+/// uⁿ⁺¹ = u* − Δt/ρ_i Σ_j V_j (p_j − p_i) L_i ∇_i W_ij (eq. 9 with the difference form).
+fn correct_velocity<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, l: &[Matrix<D>], u_star: &[Vector<D>], dt: f64) {
+    let new: Vec<Vector<D>> = (0..p.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|i| {
+            if p.kind[i] != Kind::Fluid {
+                return p.velocity[i];
+            }
+            u_star[i] - pressure_gradient(p, pairs, l, i) * dt
+        })
+        .collect();
+    p.velocity = new;
+}
+
+/// Pressure gradient ∇p/ρ at every fluid particle (diagnostics and tests).
+pub fn pressure_gradient<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, l: &[Matrix<D>], i: usize) -> Vector<D> {
+    let mut g = Vector::zero();
+    for k in pairs.range(i) {
+        let j = pairs.neighbour[k] as usize;
+        g += corrected_grad(&l[i], pairs, k) * (p.volume[j] * (p.pressure[j] - p.pressure[i]));
+    }
+    g / p.density[i]
+}

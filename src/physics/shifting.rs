@@ -1,0 +1,65 @@
+//! Compound particle shifting (paper eq. 11, Xenakis 2015): δr = −D ∇C with
+//! D = A h |u| Δt where that exceeds D0 = 0.01 h², and D = D0 below, so shifting never stops
+//! at rest. ∇C carries the anti-clumping term of Lind et al. (2012); near the free surface only
+//! the tangential part is kept; the shift is capped; the velocity is then Taylor-corrected
+//! (u ← u + δr·∇u) so shifting moves particles through the flow field, not the flow.
+
+use crate::neighbours::PairList;
+use crate::particles::{Kind, Particles};
+use crate::physics::free_surface;
+use crate::state::State;
+use crate::vector::{Matrix, Vector};
+use rayon::prelude::*;
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ShiftStats {
+    /// Largest shift this step, in units of dx.
+    pub max_shift_dx: f64,
+}
+
+/// Shift vector of fluid particle i (not yet applied).
+fn shift_of<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: usize, dt: f64, w_dx: f64) -> Vector<D> {
+    let p: &Particles<D> = &s.particles;
+    let st = &s.settings;
+    let h = s.h();
+    let mut grad_c = Vector::zero();
+    for k in pairs.range(i) {
+        let j = pairs.neighbour[k] as usize;
+        let tensile = 1.0 + st.shifting_tensile_r * (pairs.w[k] / w_dx).powi(st.shifting_tensile_n);
+        grad_c += pairs.rij[k] * (p.volume[j] * tensile * pairs.f[k]);
+    }
+    let d0 = st.shifting_d0_h2 * h * h;
+    let d = (st.shifting_a * h * p.velocity[i].norm() * dt).max(d0);
+    let mut shift = grad_c * (-d);
+    if p.div_position[i] < st.free_surface_threshold + st.shifting_band {
+        let n = free_surface::outward_normal(p, pairs, i);
+        if n == Vector::zero() {
+            return Vector::zero();
+        }
+        shift -= n * shift.dot(&n);
+    }
+    let cap = st.shifting_cap_dx * st.dx;
+    let len = shift.norm();
+    if len > cap { shift * (cap / len) } else { shift }
+}
+
+/// Shifts fluid particles and Taylor-corrects their velocity. `pairs` and `grad_u` are at the
+/// current (unshifted) positions; `div_position` must be current too.
+pub fn apply<const D: usize>(s: &mut State<D>, pairs: &PairList<D>, grad_u: &[Matrix<D>], dt: f64) -> ShiftStats {
+    let w_dx = s.kernel.w(s.settings.dx);
+    let shifts: Vec<Vector<D>> = (0..s.particles.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|i| if s.particles.kind[i] == Kind::Fluid { shift_of(s, pairs, i, dt, w_dx) } else { Vector::zero() })
+        .collect();
+    let domain = s.domain;
+    let p = &mut s.particles;
+    p.position.par_iter_mut().zip(p.velocity.par_iter_mut()).enumerate().for_each(|(i, (x, u))| {
+        let d = shifts[i];
+        *x += d;
+        domain.wrap(x);
+        *u += grad_u[i].mul_vec(&d);
+    });
+    let max = shifts.iter().map(|d| d.norm()).fold(0.0, f64::max);
+    ShiftStats { max_shift_dx: max / s.settings.dx }
+}

@@ -1,0 +1,46 @@
+//! Adaptive time step (method-notes §1.4 item 10): the smallest of the CFL, viscous and
+//! body-force limits, and a cap. The limiting constraint is reported.
+
+use crate::particles::Kind;
+use crate::state::State;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Limit {
+    Cfl,
+    Viscous,
+    BodyForce,
+    Cap,
+}
+
+impl Limit {
+    pub const ALL: [Limit; 4] = [Limit::Cfl, Limit::Viscous, Limit::BodyForce, Limit::Cap];
+    pub fn name(self) -> &'static str {
+        match self {
+            Limit::Cfl => "cfl",
+            Limit::Viscous => "viscous",
+            Limit::BodyForce => "body_force",
+            Limit::Cap => "cap",
+        }
+    }
+}
+
+/// Δt = min(C_CFL h/U_max, C_ν h²/ν_max, C_f √(h/|g|), Δt_max).
+pub fn choose<const D: usize>(s: &State<D>) -> (f64, Limit) {
+    let p = &s.particles;
+    let h = s.h();
+    let u_max = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .map(|i| p.velocity[i].norm())
+        .fold(0.0, f64::max);
+    let nu_max = s.materials.iter().map(|m| m.kinematic_viscosity()).fold(0.0, f64::max);
+    let g = s.gravity.norm();
+    let st = &s.settings;
+    let candidates = [
+        (if u_max > 0.0 { st.cfl * h / u_max } else { f64::INFINITY }, Limit::Cfl),
+        (if nu_max > 0.0 { st.viscous_number * h * h / nu_max } else { f64::INFINITY }, Limit::Viscous),
+        (if g > 0.0 { st.force_number * (h / g).sqrt() } else { f64::INFINITY }, Limit::BodyForce),
+        (st.dt_max, Limit::Cap),
+    ];
+    candidates.into_iter().fold((f64::INFINITY, Limit::Cap), |best, c| if c.0 < best.0 { c } else { best })
+}

@@ -1,0 +1,69 @@
+//! Dummy-particle walls (Koshizuka et al. 1998): one wall layer of PPE unknowns plus dummy layers
+//! behind it. This module holds the wall-side values the other stages read: the extrapolated
+//! no-slip velocity, the dummy pressures, and the prescribed motion of wall bodies.
+
+use crate::particles::{Kind, Particles};
+use crate::state::State;
+use crate::vector::Vector;
+use rayon::prelude::*;
+
+/// Cap on the Morris et al. (1997) extrapolation factor β = 1 + d_wall/d_fluid.
+pub const NO_SLIP_BETA_MAX: f64 = 1.5;
+
+/// Velocity difference u_i − u_j that fluid particle i sees from wall/dummy particle j under a
+/// no-slip condition: β (u_i − u_wall), with the wall velocity extrapolated through the wall
+/// surface so that the no-slip point lies on the surface, not at the wall particle.
+#[inline]
+pub fn no_slip_difference<const D: usize>(
+    p: &Particles<D>,
+    i: usize,
+    j: usize,
+    wall_velocity: Vector<D>,
+    rij: Vector<D>,
+) -> Vector<D> {
+    let n = p.wall_normal[j];
+    // Distances from the surface, measured with the minimum-image displacement rij.
+    let d_wall = (p.wall_point[j] - p.position[j]).dot(&n).max(0.0);
+    let d_fluid = (rij + (p.position[j] - p.wall_point[j])).dot(&n);
+    let beta = if d_fluid > 1e-12 { (1.0 + d_wall / d_fluid).min(NO_SLIP_BETA_MAX) } else { NO_SLIP_BETA_MAX };
+    (p.velocity[i] - wall_velocity) * beta
+}
+
+/// Pressure of dummy particle d from its wall particle's pressure: the Neumann condition
+/// ∂p/∂n = ρ (ũ* − u_wall)·n / Δt continued linearly through the wall (hydrostatic at rest).
+/// `normal_gradient[w]` is ρ (ũ* − u_wall)·n / Δt at wall particle w.
+pub fn dummy_pressure_offset<const D: usize>(p: &Particles<D>, d: usize, normal_gradient: f64) -> f64 {
+    let w = p.wall_owner[d] as usize;
+    let n = p.wall_normal[d];
+    normal_gradient * n.dot(&(p.position[d] - p.position[w]))
+}
+
+/// Moves wall bodies with their prescribed velocity.
+pub fn move_bodies<const D: usize>(s: &mut State<D>, dt: f64) {
+    let velocities: Vec<Vector<D>> = (0..s.walls.len()).map(|b| s.wall_velocity(b as u16)).collect();
+    let domain = s.domain;
+    let p = &mut s.particles;
+    let (kind, body) = (&p.kind, &p.wall_body);
+    p.position.par_iter_mut().zip(p.wall_point.par_iter_mut()).enumerate().for_each(|(i, (x, q))| {
+        if kind[i] != Kind::Fluid {
+            let v = velocities[body[i] as usize];
+            if v.norm_squared() > 0.0 {
+                *x += v * dt;
+                *q += v * dt;
+                domain.wrap(x);
+            }
+        }
+    });
+}
+
+/// Sets wall and dummy velocities to their body's velocity.
+pub fn impose_velocity<const D: usize>(s: &mut State<D>) {
+    let velocities: Vec<Vector<D>> = (0..s.walls.len()).map(|b| s.wall_velocity(b as u16)).collect();
+    let p = &mut s.particles;
+    let (kind, body) = (&p.kind, &p.wall_body);
+    p.velocity.par_iter_mut().enumerate().for_each(|(i, u)| {
+        if kind[i] != Kind::Fluid {
+            *u = velocities[body[i] as usize];
+        }
+    });
+}

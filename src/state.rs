@@ -1,0 +1,103 @@
+//! The simulation state a time step advances, and the numerical settings it reads. Built once
+//! from a case; the time loop never reads the case file.
+
+use crate::kernel::Quintic;
+use crate::neighbours::Domain;
+use crate::particles::Particles;
+use crate::vector::Vector;
+
+/// A fluid material (one phase).
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub name: String,
+    /// kg/m³
+    pub density: f64,
+    /// Dynamic viscosity in Pa·s.
+    pub viscosity_pa_s: f64,
+}
+
+impl Material {
+    pub fn kinematic_viscosity(&self) -> f64 {
+        self.viscosity_pa_s / self.density
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WallCondition {
+    /// Zero velocity relative to the wall (Morris et al. 1997 extrapolated dummy velocity).
+    NoSlip,
+    /// No tangential stress: walls take no part in the viscous term.
+    FreeSlip,
+}
+
+/// A rigid wall body: its boundary condition and its (constant) velocity.
+#[derive(Clone, Debug)]
+pub struct WallBody {
+    pub name: String,
+    pub condition: WallCondition,
+    pub velocity: Vector<2>,
+}
+
+/// Numerical settings of the step (all case-overridable).
+#[derive(Clone, Debug)]
+pub struct Settings {
+    /// Initial particle spacing in m.
+    pub dx: f64,
+    /// Free-surface threshold on ∇·r (1.5 in 2D).
+    pub free_surface_threshold: f64,
+    /// Width of the band above the threshold where shifting is tangential only (0.2).
+    pub shifting_band: f64,
+    /// Compound shifting constant A (paper eq. 11: 2).
+    pub shifting_a: f64,
+    /// Compound shifting floor D0 in units of h² (paper: 0.01).
+    pub shifting_d0_h2: f64,
+    /// Largest shift per step, in units of dx.
+    pub shifting_cap_dx: f64,
+    /// Anti-clumping term of the concentration gradient: R and exponent n.
+    pub shifting_tensile_r: f64,
+    pub shifting_tensile_n: i32,
+    pub shifting_enabled: bool,
+    /// η² in units of h² in the Laplacians (0.01).
+    pub eta2_h2: f64,
+    /// PPE relative tolerance and iteration cap.
+    pub ppe_tolerance: f64,
+    pub ppe_max_iterations: usize,
+    /// Time-step coefficients: CFL, viscous, body force.
+    pub cfl: f64,
+    pub viscous_number: f64,
+    pub force_number: f64,
+    pub dt_max: f64,
+    /// A step below this is an instability, not a result.
+    pub dt_min: f64,
+    /// Steps between reorderings of the particle arrays into cell order.
+    pub reorder_interval: usize,
+}
+
+/// Everything a step reads and advances.
+#[derive(Clone, Debug)]
+pub struct State<const D: usize> {
+    pub particles: Particles<D>,
+    pub materials: Vec<Material>,
+    pub walls: Vec<WallBody>,
+    pub gravity: Vector<D>,
+    pub domain: Domain<D>,
+    pub kernel: Quintic<D>,
+    pub settings: Settings,
+    pub time: f64,
+    pub step: u64,
+}
+
+impl<const D: usize> State<D> {
+    pub fn h(&self) -> f64 {
+        self.kernel.h
+    }
+    pub fn eta2(&self) -> f64 {
+        self.settings.eta2_h2 * self.kernel.h * self.kernel.h
+    }
+    /// Wall velocity as a D-vector (walls are defined in the x–z plane).
+    pub fn wall_velocity(&self, body: u16) -> Vector<D> {
+        let v = self.walls[body as usize].velocity;
+        Vector::from_fn(|k| if k < 2 { v[k] } else { 0.0 })
+    }
+}

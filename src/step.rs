@@ -1,0 +1,146 @@
+//! One time step of divergence-free ISPH, in the order of the paper (§2.2):
+//! predictor (eq. 5), intermediate velocity (eq. 6), PPE (eqs. 7–8), correction (eq. 9),
+//! centred position update (eq. 10), compound shifting (eq. 11).
+
+use crate::linalg::SolveError;
+use crate::neighbours::{Neighbours, OutsideDomain};
+use crate::particles::Kind;
+use crate::physics::pressure::{Ppe, PpeStats};
+use crate::physics::timestep::{self, Limit};
+use crate::physics::{advect, free_surface, gradient, shifting, viscosity, walls};
+use crate::state::State;
+use crate::vector::{Matrix, Vector};
+
+/// Scratch arrays and the neighbour structure, allocated once and reused by every step.
+#[derive(Debug)]
+pub struct Workspace<const D: usize> {
+    pub neighbours: Neighbours<D>,
+    pub correction: Vec<Matrix<D>>,
+    pub velocity_gradient: Vec<Matrix<D>>,
+    pub position_old: Vec<Vector<D>>,
+    pub velocity_old: Vec<Vector<D>>,
+    pub velocity_star: Vec<Vector<D>>,
+    pub ppe: Ppe,
+}
+
+impl<const D: usize> Workspace<D> {
+    pub fn new(s: &State<D>) -> Result<Self, String> {
+        Ok(Self {
+            neighbours: Neighbours::new(s.domain, s.kernel.support())?,
+            correction: Vec::new(),
+            velocity_gradient: Vec::new(),
+            position_old: Vec::new(),
+            velocity_old: Vec::new(),
+            velocity_star: Vec::new(),
+            ppe: Ppe::default(),
+        })
+    }
+}
+
+/// What a step did, for logs, progress and the summary.
+#[derive(Clone, Copy, Debug)]
+pub struct StepStats {
+    pub dt: f64,
+    pub limit: Limit,
+    pub ppe: PpeStats,
+    pub max_shift_dx: f64,
+    pub pairs: usize,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum StepError {
+    #[error("step {step} at t = {time:.6} s: {source}")]
+    OutsideDomain { step: u64, time: f64, source: OutsideDomain },
+    #[error("step {step} at t = {time:.6} s: pressure Poisson equation failed: {source}")]
+    Pressure { step: u64, time: f64, source: SolveError },
+    #[error("step {step} at t = {time:.6} s: time step {dt:.3e} s fell below the floor {floor:.3e} s (limited by {limit:?})")]
+    TimeStepCollapse { step: u64, time: f64, dt: f64, floor: f64, limit: Limit },
+    #[error("step {step} at t = {time:.6} s: non-finite {field} at particle {index} (id {id})")]
+    NonFinite { step: u64, time: f64, field: &'static str, index: usize, id: u32 },
+}
+
+/// Stores particles in cell order, so that neighbours are close in memory.
+pub fn reorder<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>) -> Result<(), StepError> {
+    let p = &mut s.particles;
+    ws.neighbours
+        .rebuild(&p.position, &p.kind, &s.kernel)
+        .map_err(|source| StepError::OutsideDomain { step: s.step, time: s.time, source })?;
+    let order = ws.neighbours.cell_order().to_vec();
+    p.permute(&order);
+    Ok(())
+}
+
+pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>) -> Result<StepStats, StepError> {
+    let (step_no, time) = (s.step, s.time);
+    let outside = |source| StepError::OutsideDomain { step: step_no, time, source };
+    if s.settings.reorder_interval > 0 && s.step % s.settings.reorder_interval as u64 == 0 {
+        reorder(s, ws)?;
+    }
+    let (dt, limit) = timestep::choose(s);
+    if dt < s.settings.dt_min {
+        return Err(StepError::TimeStepCollapse { step: step_no, time, dt, floor: s.settings.dt_min, limit });
+    }
+    walls::impose_velocity(s);
+    ws.position_old.clone_from(&s.particles.position);
+    ws.velocity_old.clone_from(&s.particles.velocity);
+
+    // Predictor r* (eq. 5); walls move with their prescribed velocity.
+    advect::predictor(&mut s.particles, &s.domain, dt);
+    walls::move_bodies(s, dt);
+
+    // Kernel sums at r*: neighbours, free surface, gradient correction.
+    let p = &mut s.particles;
+    ws.neighbours.rebuild(&p.position, &p.kind, &s.kernel).map_err(outside)?;
+    free_surface::detect(p, &ws.neighbours.pairs, s.settings.free_surface_threshold);
+    gradient::correction_matrices(p, &ws.neighbours.pairs, &mut ws.correction);
+
+    // Intermediate velocity (eq. 6), then projection (eqs. 7–9).
+    viscosity::predict(s, &ws.neighbours.pairs, dt, &mut ws.velocity_star);
+    let ppe = ws
+        .ppe
+        .project(s, &ws.neighbours.pairs, &ws.correction, &ws.velocity_star, dt)
+        .map_err(|source| StepError::Pressure { step: step_no, time, source })?;
+
+    // Centred position update (eq. 10).
+    advect::centred(&mut s.particles, &s.domain, &ws.position_old, &ws.velocity_old, dt);
+
+    // Compound shifting (eq. 11) at rⁿ⁺¹ with a Taylor correction of the velocity.
+    let mut max_shift_dx = 0.0;
+    if s.settings.shifting_enabled {
+        let p = &mut s.particles;
+        ws.neighbours.rebuild(&p.position, &p.kind, &s.kernel).map_err(outside)?;
+        let pairs = &ws.neighbours.pairs;
+        let mut div = std::mem::take(&mut p.div_position);
+        free_surface::divergence_of_position(p, pairs, &mut div);
+        p.div_position = div;
+        gradient::correction_matrices(p, pairs, &mut ws.correction);
+        let p = &s.particles;
+        gradient::vector_gradient(p, pairs, &ws.correction, |_, j| p.velocity[j], &mut ws.velocity_gradient);
+        max_shift_dx = shifting::apply(s, pairs, &ws.velocity_gradient, dt).max_shift_dx;
+    }
+
+    check_finite(s)?;
+    s.time += dt;
+    s.step += 1;
+    Ok(StepStats { dt, limit, ppe, max_shift_dx, pairs: ws.neighbours.pairs.pair_count() })
+}
+
+fn check_finite<const D: usize>(s: &State<D>) -> Result<(), StepError> {
+    let p = &s.particles;
+    for i in 0..p.len() {
+        if p.kind[i] != Kind::Fluid {
+            continue;
+        }
+        let field = if !p.position[i].is_finite() {
+            "position"
+        } else if !p.velocity[i].is_finite() {
+            "velocity"
+        } else if !p.pressure[i].is_finite() {
+            "pressure"
+        } else {
+            continue;
+        };
+        return Err(StepError::NonFinite { step: s.step, time: s.time, field, index: i, id: p.id[i] });
+    }
+    Ok(())
+}
