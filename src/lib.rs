@@ -1,12 +1,15 @@
 //! isph: multi-phase incompressible SPH for landslide-generated tsunamis, after Xenakis, Lind,
 //! Stansby & Rogers (2017), Proc. R. Soc. A 473:20160674.
 
+pub mod case;
 pub mod kernel;
 pub mod linalg;
 pub mod neighbours;
 pub mod output;
 pub mod particles;
 pub mod plot;
+pub mod probes;
+pub mod run;
 pub mod vector;
 pub mod physics;
 pub mod state;

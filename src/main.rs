@@ -1,1 +1,144 @@
-fn main(){}
+//! The `isph` command line: run, check, validate and bench cases.
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use isph::case;
+use isph::run::{RunOptions, run};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "isph", version, about = "Multi-phase incompressible SPH for landslide-generated tsunamis")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case file.
+    Run {
+        case: PathBuf,
+        /// Output folder (default: runs/<case name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a case value by its dotted path, e.g. --set time.end=0.5 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Overwrite a non-empty output folder.
+        #[arg(long)]
+        force: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Check a case file and print what it would build, without running it.
+    Check {
+        case: PathBuf,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+    /// Run a validation against its reference and write metrics and plots.
+    Validate {
+        /// One of: operators, hydrostatic, poiseuille, couette, taylor_green, dam_break, all.
+        name: String,
+        /// Output folder (default: validation/results/<name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// The coarse, quick version that `cargo test` also runs.
+        #[arg(long)]
+        fast: bool,
+    },
+    /// Time the dam break at several resolutions and print a Markdown table.
+    Bench {
+        /// Particles across the water column (repeatable).
+        #[arg(long = "resolution", default_values_t = [40usize, 80])]
+        resolutions: Vec<usize>,
+        /// Simulated time per run in s.
+        #[arg(long, default_value_t = 0.1)]
+        time: f64,
+    },
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn real_main() -> Result<()> {
+    match Cli::parse().command {
+        Command::Run { case, out, sets, force, quiet } => {
+            let c = case::load(&case, &sets)?;
+            let (state, report) = case::build(&c).map_err(anyhow::Error::msg).with_context(|| format!("building {}", case.display()))?;
+            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&c.name));
+            eprintln!(
+                "isph: {} — {} fluid, {} wall, {} dummy particles; t_end = {} s; output in {}",
+                c.name,
+                report.fluid,
+                report.wall,
+                report.dummy,
+                c.time.end,
+                out.display()
+            );
+            let opts = RunOptions { out: out.clone(), force, progress: !quiet && std::io::stderr().is_terminal() };
+            let s = run(&c, state, report, &opts)?;
+            println!(
+                "done: {} steps to t = {:.4} s in {:.1} s ({:.2e} particle-steps/s), PPE {:.1} iterations/step (max {}), Δt {:.2e}–{:.2e} s, output {}",
+                s.steps,
+                s.simulated_time_s,
+                s.wall_time_s,
+                s.particle_steps_per_s,
+                s.ppe_iterations_mean,
+                s.ppe_iterations_max,
+                s.time_step.min_s,
+                s.time_step.max_s,
+                out.display()
+            );
+        }
+        Command::Check { case, sets } => {
+            let c = case::load(&case, &sets)?;
+            let (state, report) = case::build(&c).map_err(anyhow::Error::msg)?;
+            let estimate = isph::run::estimate(&c, &state);
+            println!("case {} ({}): valid", c.name, case.display());
+            println!("  particles: {} fluid, {} wall, {} dummy ({} in all)", report.fluid, report.wall, report.dummy, state.particles.len());
+            if report.fluid_removed_near_walls > 0 || report.fluid_overlaps > 0 {
+                println!(
+                    "  fluid lattice points dropped: {} within dx/2 of or behind a wall, {} claimed by two blocks",
+                    report.fluid_removed_near_walls, report.fluid_overlaps
+                );
+            }
+            println!("  dx = {} m, h = {} m, domain {:?} – {:?}, periodic {:?}", c.particles.dx, state.h(), state.domain.min.0, state.domain.max.0, state.domain.periodic);
+            println!("  initial time step {:.3e} s (limited by {})", estimate.initial_dt, estimate.initial_limit.name());
+            println!(
+                "  estimated work: about {:.0} steps (velocity scale {:.3} m/s), {:.2e} particle-steps",
+                estimate.steps, estimate.velocity_scale, estimate.particle_steps
+            );
+        }
+        #[cfg(any())]
+        Command::Validate { name, out, fast } => {
+            let out = out.unwrap_or_else(|| PathBuf::from("validation/results").join(&name));
+            let names: Vec<&str> = if name == "all" { isph::validate::NAMES.to_vec() } else { vec![name.as_str()] };
+            let mut failed = Vec::new();
+            for n in names {
+                let dir = if name == "all" { out.join(n) } else { out.clone() };
+                let report = isph::validate::run(n, &dir, fast)?;
+                println!("{}", report.render());
+                if !report.passed() {
+                    failed.push(n.to_string());
+                }
+            }
+            if !failed.is_empty() {
+                bail!("validation failed: {}", failed.join(", "));
+            }
+        }
+        #[cfg(any())]
+        Command::Bench { resolutions, time } => {
+            println!("{}", isph::bench::dam_break_table(&resolutions, time)?);
+        }
+        #[allow(unreachable_patterns)]
+        _ => bail!("not yet"),
+    }
+    Ok(())
+}

@@ -10,6 +10,7 @@ use crate::physics::timestep::{self, Limit};
 use crate::physics::{advect, free_surface, gradient, shifting, viscosity, walls};
 use crate::state::State;
 use crate::vector::{Matrix, Vector};
+use std::time::Instant;
 
 /// Scratch arrays and the neighbour structure, allocated once and reused by every step.
 #[derive(Debug)]
@@ -20,7 +21,7 @@ pub struct Workspace<const D: usize> {
     pub position_old: Vec<Vector<D>>,
     pub velocity_old: Vec<Vector<D>>,
     pub velocity_star: Vec<Vector<D>>,
-    pub ppe: Ppe,
+    pub ppe: Ppe<D>,
 }
 
 impl<const D: usize> Workspace<D> {
@@ -45,6 +46,16 @@ pub struct StepStats {
     pub ppe: PpeStats,
     pub max_shift_dx: f64,
     pub pairs: usize,
+    pub seconds: StageSeconds,
+}
+
+/// Wall-clock seconds spent in a step and in its two heaviest stages.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct StageSeconds {
+    pub total: f64,
+    pub neighbours: f64,
+    /// PPE assembly, solve and velocity correction.
+    pub pressure: f64,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -67,19 +78,26 @@ pub fn reorder<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>) -> Resul
         .map_err(|source| StepError::OutsideDomain { step: s.step, time: s.time, source })?;
     let order = ws.neighbours.cell_order().to_vec();
     p.permute(&order);
+    // The pair list refers to the old order.
+    ws.neighbours
+        .rebuild(&p.position, &p.kind, &s.kernel)
+        .map_err(|source| StepError::OutsideDomain { step: s.step, time: s.time, source })?;
     Ok(())
 }
 
-pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>) -> Result<StepStats, StepError> {
+/// Advances the state by one step of at most `max_dt` (used to land on the end time).
+pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>, max_dt: f64) -> Result<StepStats, StepError> {
+    let started = Instant::now();
     let (step_no, time) = (s.step, s.time);
     let outside = |source| StepError::OutsideDomain { step: step_no, time, source };
     if s.settings.reorder_interval > 0 && s.step % s.settings.reorder_interval as u64 == 0 {
         reorder(s, ws)?;
     }
-    let (dt, limit) = timestep::choose(s);
+    let (mut dt, limit) = timestep::choose(s);
     if dt < s.settings.dt_min {
         return Err(StepError::TimeStepCollapse { step: step_no, time, dt, floor: s.settings.dt_min, limit });
     }
+    dt = dt.min(max_dt);
     walls::impose_velocity(s);
     ws.position_old.clone_from(&s.particles.position);
     ws.velocity_old.clone_from(&s.particles.velocity);
@@ -90,16 +108,20 @@ pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>) -> Result<S
 
     // Kernel sums at r*: neighbours, free surface, gradient correction.
     let p = &mut s.particles;
+    let t0 = Instant::now();
     ws.neighbours.rebuild(&p.position, &p.kind, &s.kernel).map_err(outside)?;
-    free_surface::detect(p, &ws.neighbours.pairs, s.settings.free_surface_threshold);
+    let mut neighbour_seconds = t0.elapsed().as_secs_f64();
+    free_surface::detect(p, &ws.neighbours.pairs, s.settings.free_surface_threshold, s.settings.dx);
     gradient::correction_matrices(p, &ws.neighbours.pairs, &mut ws.correction);
 
     // Intermediate velocity (eq. 6), then projection (eqs. 7–9).
     viscosity::predict(s, &ws.neighbours.pairs, dt, &mut ws.velocity_star);
+    let t0 = Instant::now();
     let ppe = ws
         .ppe
         .project(s, &ws.neighbours.pairs, &ws.correction, &ws.velocity_star, dt)
         .map_err(|source| StepError::Pressure { step: step_no, time, source })?;
+    let ppe_seconds = t0.elapsed().as_secs_f64();
 
     // Centred position update (eq. 10).
     advect::centred(&mut s.particles, &s.domain, &ws.position_old, &ws.velocity_old, dt);
@@ -108,7 +130,9 @@ pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>) -> Result<S
     let mut max_shift_dx = 0.0;
     if s.settings.shifting_enabled {
         let p = &mut s.particles;
+        let t0 = Instant::now();
         ws.neighbours.rebuild(&p.position, &p.kind, &s.kernel).map_err(outside)?;
+        neighbour_seconds += t0.elapsed().as_secs_f64();
         let pairs = &ws.neighbours.pairs;
         let mut div = std::mem::take(&mut p.div_position);
         free_surface::divergence_of_position(p, pairs, &mut div);
@@ -122,7 +146,14 @@ pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>) -> Result<S
     check_finite(s)?;
     s.time += dt;
     s.step += 1;
-    Ok(StepStats { dt, limit, ppe, max_shift_dx, pairs: ws.neighbours.pairs.pair_count() })
+    Ok(StepStats {
+        dt,
+        limit,
+        ppe,
+        max_shift_dx,
+        pairs: ws.neighbours.pairs.pair_count(),
+        seconds: StageSeconds { total: started.elapsed().as_secs_f64(), neighbours: neighbour_seconds, pressure: ppe_seconds },
+    })
 }
 
 fn check_finite<const D: usize>(s: &State<D>) -> Result<(), StepError> {

@@ -167,8 +167,8 @@ pub struct MaterialSpec {
     pub viscosity: f64,
 }
 
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
+/// A geometric region, resolved from a fluid block's keys.
+#[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
     /// Axis-aligned rectangle.
     Rectangle { min: [f64; 2], max: [f64; 2] },
@@ -179,14 +179,75 @@ pub enum Shape {
     CircularSegment { start: [f64; 2], end: [f64; 2], thickness: f64 },
 }
 
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ShapeKind {
+    Rectangle,
+    Polygon,
+    CircularSegment,
+}
+
+/// A block of fluid: a material filling a shape on the particle lattice. The keys a shape
+/// needs: rectangle `min`, `max`; polygon `vertices`; circular_segment `start`, `end`,
+/// `thickness`.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct FluidBlock {
     pub material: String,
-    #[serde(flatten)]
-    pub shape: Shape,
+    pub shape: ShapeKind,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertices: Option<Vec<[f64; 2]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thickness: Option<f64>,
     #[serde(default)]
     pub velocity: Option<VelocityField>,
+}
+
+impl FluidBlock {
+    /// The shape, or a message naming the missing or misplaced keys.
+    pub fn shape(&self) -> Result<Shape, String> {
+        let present = [
+            ("min", self.min.is_some()),
+            ("max", self.max.is_some()),
+            ("vertices", self.vertices.is_some()),
+            ("start", self.start.is_some()),
+            ("end", self.end.is_some()),
+            ("thickness", self.thickness.is_some()),
+        ];
+        let needed: &[&str] = match self.shape {
+            ShapeKind::Rectangle => &["min", "max"],
+            ShapeKind::Polygon => &["vertices"],
+            ShapeKind::CircularSegment => &["start", "end", "thickness"],
+        };
+        let missing: Vec<&str> = needed.iter().copied().filter(|k| !present.iter().any(|(n, p)| n == k && *p)).collect();
+        let extra: Vec<&str> = present.iter().filter(|(n, p)| *p && !needed.contains(n)).map(|(n, _)| *n).collect();
+        if !missing.is_empty() || !extra.is_empty() {
+            return Err(format!(
+                "shape '{:?}' needs keys {:?}{}{}",
+                self.shape,
+                needed,
+                if missing.is_empty() { String::new() } else { format!("; missing {missing:?}") },
+                if extra.is_empty() { String::new() } else { format!("; not used by this shape: {extra:?}") },
+            ));
+        }
+        Ok(match self.shape {
+            ShapeKind::Rectangle => Shape::Rectangle { min: self.min.unwrap_or_default(), max: self.max.unwrap_or_default() },
+            ShapeKind::Polygon => Shape::Polygon { vertices: self.vertices.clone().unwrap_or_default() },
+            ShapeKind::CircularSegment => Shape::CircularSegment {
+                start: self.start.unwrap_or_default(),
+                end: self.end.unwrap_or_default(),
+                thickness: self.thickness.unwrap_or_default(),
+            },
+        })
+    }
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]

@@ -1,5 +1,9 @@
 //! Free-surface detection by the divergence of position (paper §2.2; Lee et al. 2008):
 //! (∇·r)_i = −Σ_j V_j r_ij·∇_i W_ij, which is ≈ D inside the fluid and drops at the surface.
+//!
+//! Walls count as filled space only where they are wet: a wall particle above the water line
+//! (dry) is empty space for the fluid beside it, so the fluid's corner at a wall is detected as
+//! surface and the dry wall takes p = 0 like the surface it borders.
 
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
@@ -9,13 +13,26 @@ use rayon::prelude::*;
 /// Particles with fewer neighbours than this are free-surface (splash) whatever ∇·r says.
 pub const MIN_NEIGHBOURS: usize = 8;
 
+/// A wall particle is wet when a fluid particle lies within this many dx of the place the
+/// first fluid layer would occupy in front of it (dx/2 off the wall surface).
+pub const WET_DISTANCE_DX: f64 = 0.75;
+
 /// The usual threshold on ∇·r: 1.5 in 2D (a flat surface row gives 1.22, the row below 1.74),
 /// 2.4 in 3D (1.94 / 2.72) for the quintic kernel with h = 1.3 dx.
 pub fn default_threshold(dimension: usize) -> f64 {
     if dimension == 3 { 2.4 } else { 1.5 }
 }
 
-/// ∇·r for every non-dummy particle (sum over all neighbours, walls included).
+/// Whether neighbour j counts as filled space: fluid, or a wet wall or dummy. Every corrected
+/// kernel sum (∇·r, L_i, gradients, the PPE) runs over this set, so that they stay exact for
+/// linear fields at a contact line.
+#[inline]
+pub fn fills<const D: usize>(p: &Particles<D>, j: usize) -> bool {
+    p.kind[j] == Kind::Fluid || !p.free_surface[j]
+}
+
+/// ∇·r for every non-dummy particle, over fluid and wet-wall neighbours (wall flags must be
+/// current).
 pub fn divergence_of_position<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, out: &mut [f64]) {
     out.par_iter_mut().enumerate().for_each(|(i, div)| {
         if p.kind[i] == Kind::Dummy {
@@ -25,21 +42,52 @@ pub fn divergence_of_position<const D: usize>(p: &Particles<D>, pairs: &PairList
         let mut s = 0.0;
         for k in pairs.range(i) {
             let j = pairs.neighbour[k] as usize;
-            s -= p.volume[j] * pairs.f[k] * pairs.rij[k].norm_squared();
+            if fills(p, j) {
+                s -= p.volume[j] * pairs.f[k] * pairs.rij[k].norm_squared();
+            }
         }
         *div = s;
     });
 }
 
-/// Computes ∇·r and flags fluid particles below `threshold` (or with too few neighbours).
-pub fn detect<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, threshold: f64) {
+/// Flags dry walls (and their dummies), then computes ∇·r and flags fluid particles below
+/// `threshold` or with too few neighbours.
+pub fn detect<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, threshold: f64, dx: f64) {
+    let wet_distance2 = (WET_DISTANCE_DX * dx).powi(2);
+    let dry: Vec<bool> = (0..p.len())
+        .into_par_iter()
+        .map(|i| {
+            if p.kind[i] != Kind::Wall {
+                return false;
+            }
+            // Front point relative to the wall particle: on the surface, then dx/2 out.
+            let front = p.wall_point[i] - p.position[i] + p.wall_normal[i] * (0.5 * dx);
+            !pairs.range(i).any(|k| {
+                p.kind[pairs.neighbour[k] as usize] == Kind::Fluid
+                    && (-pairs.rij[k] - front).norm_squared() < wet_distance2
+            })
+        })
+        .collect();
+    for i in 0..p.len() {
+        p.free_surface[i] = match p.kind[i] {
+            Kind::Wall => dry[i],
+            Kind::Dummy => dry[p.wall_owner[i] as usize],
+            Kind::Fluid => false,
+        };
+    }
     let mut div = std::mem::take(&mut p.div_position);
     divergence_of_position(p, pairs, &mut div);
     p.div_position = div;
-    let (kind, div, flag) = (&p.kind, &p.div_position, &mut p.free_surface);
-    flag.par_iter_mut().enumerate().for_each(|(i, f)| {
-        *f = kind[i] == Kind::Fluid && (div[i] < threshold || pairs.range(i).len() < MIN_NEIGHBOURS);
-    });
+    let (kind, div) = (&p.kind, &p.div_position);
+    let fluid_flags: Vec<bool> = (0..p.len())
+        .into_par_iter()
+        .map(|i| kind[i] == Kind::Fluid && (div[i] < threshold || pairs.range(i).len() < MIN_NEIGHBOURS))
+        .collect();
+    for i in 0..p.len() {
+        if kind[i] == Kind::Fluid {
+            p.free_surface[i] = fluid_flags[i];
+        }
+    }
 }
 
 /// Unit outward normal −Σ_j V_j ∇_i W_ij / |…| (zero where the sum vanishes).

@@ -1,10 +1,12 @@
 //! Kernel-gradient correction and gradients of particle fields.
 //!
 //! L_i = (Σ_j V_j r_ji ⊗ ∇_i W_ij)⁻¹ makes the difference-form gradient
-//! Σ_j V_j (f_j − f_i) L_i ∇_i W_ij exact for linear fields (Bonet & Lok 1999).
+//! Σ_j V_j (f_j − f_i) L_i ∇_i W_ij exact for linear fields (Bonet & Lok 1999). Sums run over
+//! filled neighbours only (fluid and wet walls; see `free_surface::fills`).
 
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
+use crate::physics::free_surface::fills;
 use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
 
@@ -26,6 +28,9 @@ pub fn correction_matrices<const D: usize>(
         let mut m = Matrix::zero();
         for k in pairs.range(i) {
             let j = pairs.neighbour[k] as usize;
+            if !fills(p, j) {
+                continue;
+            }
             let r = pairs.rij[k];
             // r_ji ⊗ ∇_i W_ij = −F r_ij ⊗ r_ij
             m = m.add(&r.outer(&r).scale(-p.volume[j] * pairs.f[k]));
@@ -61,6 +66,9 @@ pub fn vector_gradient<const D: usize>(
         let vi = value_of(i, i);
         for k in pairs.range(i) {
             let j = pairs.neighbour[k] as usize;
+            if !fills(p, j) {
+                continue;
+            }
             let dv = value_of(i, j) - vi;
             let gw = corrected_grad(&correction[i], pairs, k);
             *g = g.add(&dv.outer(&gw).scale(p.volume[j]));

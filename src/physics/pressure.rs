@@ -10,6 +10,7 @@
 use crate::linalg::{BiCgStab, CsrMatrix, SolveError, SolveReport};
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
+use crate::physics::free_surface::fills;
 use crate::physics::gradient::corrected_grad;
 use crate::physics::walls;
 use crate::state::State;
@@ -30,15 +31,16 @@ enum RowKind {
 
 /// The PPE system and its work arrays, kept between steps.
 #[derive(Default, Debug)]
-pub struct Ppe {
+pub struct Ppe<const D: usize> {
     pub matrix: CsrMatrix,
     pub rhs: Vec<f64>,
     pub solution: Vec<f64>,
     row_of: Vec<u32>,
     particle_of_row: Vec<u32>,
     row_kind: Vec<RowKind>,
-    /// ρ(ũ* − u_wall)·n/Δt at each wall particle.
-    normal_gradient: Vec<f64>,
+    /// Pressure gradient continued into the wall at each wall particle (see
+    /// `walls::dummy_pressure_offset`).
+    wall_gradient: Vec<Vector<D>>,
     /// ∇·u* at each particle.
     pub divergence: Vec<f64>,
     solver: BiCgStab,
@@ -51,6 +53,15 @@ pub struct PpeStats {
     pub unknowns: usize,
     /// True when no Dirichlet row existed and one pressure was pinned.
     pub pinned: bool,
+}
+
+/// −m_j 8/(ρ_i+ρ_j)² (r_ij·∇W)/(r_ij²+η²) ≥ 0: the Shao & Lo (2003) Laplacian (eq. 8), sign
+/// flipped so that the matrix has a positive diagonal.
+#[inline]
+fn laplacian_coefficient<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, i: usize, j: usize, k: usize, eta2: f64) -> f64 {
+    let r2 = pairs.rij[k].norm_squared();
+    let rho_sum = p.density[i] + p.density[j];
+    -p.mass(j) * 8.0 / (rho_sum * rho_sum) * pairs.f[k] * r2 / (r2 + eta2)
 }
 
 /// ∇·u* with walls as zero-gradient ghosts (their flux enters through the Neumann condition).
@@ -70,13 +81,21 @@ fn divergence<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, l: &[Matrix
     });
 }
 
-/// ρ̃ (ũ* − u_wall)·n/Δt at wall particles, with Shepard averages over fluid neighbours;
-/// `None` marks a wall particle with no fluid neighbour.
-fn wall_normal_gradient<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, u: &[Vector<D>], dt: f64, out: &mut Vec<f64>, has_fluid: &mut Vec<bool>) {
-    out.resize(p.len(), 0.0);
+/// ρ̃ (g_t + a_n n) at wall particles, with a_n = (ũ* − u_wall)·n/Δt and Shepard averages ρ̃, ũ*
+/// over fluid neighbours; `has_fluid` marks wall particles with any fluid neighbour.
+fn wall_pressure_gradient<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    u: &[Vector<D>],
+    gravity: Vector<D>,
+    dt: f64,
+    out: &mut Vec<Vector<D>>,
+    has_fluid: &mut Vec<bool>,
+) {
+    out.resize(p.len(), Vector::zero());
     has_fluid.resize(p.len(), false);
     out.par_iter_mut().zip(has_fluid.par_iter_mut()).enumerate().for_each(|(i, (g, any))| {
-        *g = 0.0;
+        *g = Vector::zero();
         *any = false;
         if p.kind[i] != Kind::Wall {
             return;
@@ -93,15 +112,18 @@ fn wall_normal_gradient<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, u
         }
         if wsum > 0.0 {
             *any = true;
-            *g = (rho / wsum) * ((vel / wsum) - u[i]).dot(&p.wall_normal[i]) / dt;
+            let n = p.wall_normal[i];
+            let normal_acceleration = ((vel / wsum) - u[i]).dot(&n) / dt;
+            let tangential_force = gravity - n * gravity.dot(&n);
+            *g = (tangential_force + n * normal_acceleration) * (rho / wsum);
         }
     });
 }
 
-impl Ppe {
+impl<const D: usize> Ppe<D> {
     /// Solves for pⁿ⁺¹ (written into `s.particles.pressure`, warm-started from it) and
     /// corrects the velocity of fluid particles to uⁿ⁺¹ = u* − Δt ∇p/ρ.
-    pub fn project<const D: usize>(
+    pub fn project(
         &mut self,
         s: &mut State<D>,
         pairs: &PairList<D>,
@@ -113,7 +135,7 @@ impl Ppe {
         let n = p.len();
         divergence(p, pairs, l, u_star, &mut self.divergence);
         let mut has_fluid = Vec::new();
-        wall_normal_gradient(p, pairs, u_star, dt, &mut self.normal_gradient, &mut has_fluid);
+        wall_pressure_gradient(p, pairs, u_star, s.gravity, dt, &mut self.wall_gradient, &mut has_fluid);
 
         // Rows: every fluid and wall particle.
         self.row_of.clear();
@@ -125,7 +147,7 @@ impl Ppe {
                 Kind::Dummy => continue,
                 Kind::Fluid if p.free_surface[i] => RowKind::Dirichlet,
                 Kind::Fluid => RowKind::Fluid,
-                Kind::Wall if has_fluid[i] => RowKind::Wall,
+                Kind::Wall if has_fluid[i] && !p.free_surface[i] => RowKind::Wall,
                 Kind::Wall => RowKind::Dirichlet,
             };
             self.row_of[i] = self.particle_of_row.len() as u32;
@@ -143,7 +165,7 @@ impl Ppe {
         }
         let eta2 = s.eta2();
         let row_of = &self.row_of;
-        let normal_gradient = &self.normal_gradient;
+        let wall_gradient = &self.wall_gradient;
         let divergence = &self.divergence;
         let row_kind = &self.row_kind;
         let particle_of_row = &self.particle_of_row;
@@ -158,15 +180,29 @@ impl Ppe {
             }
             let mut diag = 0.0;
             let mut rhs = if row_kind[r] == RowKind::Fluid { -divergence[i] / dt } else { 0.0 };
+            // Shao & Lo coefficients a_ij ≥ 0 and their first moment B_i = Σ a_ij r_ij, which
+            // is non-zero where the support is truncated (free surface).
+            let mut moment = Vector::<D>::zero();
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
-                let r2 = pairs.rij[k].norm_squared();
-                let rho_sum = p.density[i] + p.density[j];
-                // a = −m_j 8/(ρ_i+ρ_j)² (r·∇W)/(r²+η²) ≥ 0
-                let a = -p.mass(j) * 8.0 / (rho_sum * rho_sum) * pairs.f[k] * r2 / (r2 + eta2);
+                if !fills(p, j) {
+                    continue;
+                }
+                moment += pairs.rij[k] * laplacian_coefficient(p, pairs, i, j, k, eta2);
+            }
+            for k in pairs.range(i) {
+                let j = pairs.neighbour[k] as usize;
+                if !fills(p, j) {
+                    continue;
+                }
+                // Consistency correction: subtracting B_i·∇p_i (with the corrected gradient
+                // written in the same unknowns) makes the operator exact for linear p, so a
+                // hydrostatic field is a discrete solution up to the free surface.
+                let a = laplacian_coefficient(p, pairs, i, j, k, eta2)
+                    + p.volume[j] * moment.dot(&corrected_grad(&l[i], pairs, k));
                 let (col, offset) = if p.kind[j] == Kind::Dummy {
                     let w = p.wall_owner[j] as usize;
-                    (row_of[w], walls::dummy_pressure_offset(p, j, normal_gradient[w]))
+                    (row_of[w], walls::dummy_pressure_offset(p, j, wall_gradient))
                 } else {
                     (row_of[j], 0.0)
                 };
@@ -267,7 +303,7 @@ impl Ppe {
         Ok(PpeStats { iterations, relative_residual, unknowns: rows, pinned })
     }
 
-    fn write_pressures<const D: usize>(&self, p: &mut Particles<D>) {
+    fn write_pressures(&self, p: &mut Particles<D>) {
         let n = p.len();
         for i in 0..n {
             let r = self.row_of[i];
@@ -282,7 +318,7 @@ impl Ppe {
                     return 0.0;
                 }
                 let w = p.wall_owner[d] as usize;
-                p.pressure[w] + walls::dummy_pressure_offset(p, d, self.normal_gradient[w])
+                if p.free_surface[w] { 0.0 } else { p.pressure[w] + walls::dummy_pressure_offset(p, d, &self.wall_gradient) }
             })
             .collect();
         for d in 0..n {
@@ -308,11 +344,14 @@ fn correct_velocity<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, l
     p.velocity = new;
 }
 
-/// Pressure gradient ∇p/ρ at every fluid particle (diagnostics and tests).
+/// Pressure gradient ∇p/ρ of fluid particle i over its filled neighbours.
 pub fn pressure_gradient<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, l: &[Matrix<D>], i: usize) -> Vector<D> {
     let mut g = Vector::zero();
     for k in pairs.range(i) {
         let j = pairs.neighbour[k] as usize;
+        if !fills(p, j) {
+            continue;
+        }
         g += corrected_grad(&l[i], pairs, k) * (p.volume[j] * (p.pressure[j] - p.pressure[i]));
     }
     g / p.density[i]

@@ -29,13 +29,12 @@ pub fn no_slip_difference<const D: usize>(
     (p.velocity[i] - wall_velocity) * beta
 }
 
-/// Pressure of dummy particle d from its wall particle's pressure: the Neumann condition
-/// ∂p/∂n = ρ (ũ* − u_wall)·n / Δt continued linearly through the wall (hydrostatic at rest).
-/// `normal_gradient[w]` is ρ (ũ* − u_wall)·n / Δt at wall particle w.
-pub fn dummy_pressure_offset<const D: usize>(p: &Particles<D>, d: usize, normal_gradient: f64) -> f64 {
+/// Pressure of dummy particle d relative to its wall particle: p_d − p_w = ∇p_w·(r_d − r_w),
+/// with `gradient[w]` = ρ (g_t + a_n n) at the wall particle: the tangential body force and the
+/// normal Neumann condition a_n = (ũ* − u_wall)·n/Δt. At rest this is the hydrostatic ρ g.
+pub fn dummy_pressure_offset<const D: usize>(p: &Particles<D>, d: usize, gradient: &[Vector<D>]) -> f64 {
     let w = p.wall_owner[d] as usize;
-    let n = p.wall_normal[d];
-    normal_gradient * n.dot(&(p.position[d] - p.position[w]))
+    gradient[w].dot(&(p.position[d] - p.position[w]))
 }
 
 /// Moves wall bodies with their prescribed velocity.

@@ -1,0 +1,153 @@
+//! Physical and logical checks on a parsed case. Each problem names the key, the value and the
+//! reason.
+
+use super::geometry;
+use super::schema::{Case, ProbeSpec, Shape, VelocityField};
+
+pub fn check(c: &Case) -> Vec<String> {
+    let mut p = Vec::new();
+    let mut positive = |key: &str, v: f64| {
+        if !(v.is_finite() && v > 0.0) {
+            p.push(format!("{key} = {v}: must be a positive number"));
+        }
+    };
+    positive("particles.dx", c.particles.dx);
+    positive("particles.smoothing_ratio", c.particles.smoothing_ratio);
+    positive("time.end", c.time.end);
+    positive("time.cfl", c.time.cfl);
+    positive("time.viscous_number", c.time.viscous_number);
+    positive("time.force_number", c.time.force_number);
+    positive("time.dt_max", c.time.dt_max);
+    positive("time.dt_min", c.time.dt_min);
+    positive("solver.tolerance", c.solver.tolerance);
+    positive("output.interval", c.output.interval);
+    positive("free_surface.threshold", c.free_surface.threshold);
+    positive("shifting.cap", c.shifting.cap);
+    for (name, m) in &c.materials {
+        positive(&format!("materials.{name}.density"), m.density);
+    }
+    if c.time.dt_min >= c.time.dt_max {
+        p.push(format!(
+            "time.dt_min = {} is not below time.dt_max = {}: no time step can satisfy both",
+            c.time.dt_min, c.time.dt_max
+        ));
+    }
+    if c.output.probe_interval < 0.0 {
+        p.push(format!("output.probe_interval = {}: must be ≥ 0", c.output.probe_interval));
+    }
+    if c.solver.max_iterations == 0 {
+        p.push("solver.max_iterations = 0: must be at least 1".into());
+    }
+    if c.shifting.d0 < 0.0 || c.shifting.a < 0.0 {
+        p.push(format!("shifting.a = {}, shifting.d0 = {}: must be ≥ 0", c.shifting.a, c.shifting.d0));
+    }
+    if !(c.particles.smoothing_ratio >= 1.0 && c.particles.smoothing_ratio <= 2.0) {
+        p.push(format!("particles.smoothing_ratio = {}: outside the range 1–2 this kernel is meant for", c.particles.smoothing_ratio));
+    }
+    for (name, m) in &c.materials {
+        if !(m.viscosity.is_finite() && m.viscosity >= 0.0) {
+            p.push(format!("materials.{name}.viscosity = {}: must be ≥ 0 (Pa·s)", m.viscosity));
+        }
+    }
+    if c.materials.is_empty() {
+        p.push("materials: at least one material is needed".into());
+    }
+    if c.fluid.is_empty() {
+        p.push("fluid: at least one fluid block is needed".into());
+    }
+    for (k, f) in c.fluid.iter().enumerate() {
+        if !c.materials.contains_key(&f.material) {
+            p.push(format!("fluid.{k}.material = '{}': no such material (known: {})", f.material, names(c)));
+        }
+        let shape = match f.shape() {
+            Ok(shape) => shape,
+            Err(e) => {
+                p.push(format!("fluid.{k}: {e}"));
+                continue;
+            }
+        };
+        match &shape {
+            Shape::Rectangle { min, max } => {
+                if !(min[0] < max[0] && min[1] < max[1]) {
+                    p.push(format!("fluid.{k}: rectangle min {min:?} is not below max {max:?}"));
+                }
+            }
+            Shape::Polygon { vertices } => {
+                if vertices.len() < 3 {
+                    p.push(format!("fluid.{k}.vertices: a polygon needs at least 3 vertices, got {}", vertices.len()));
+                }
+            }
+            Shape::CircularSegment { start, end, thickness } => {
+                let chord = ((end[0] - start[0]).powi(2) + (end[1] - start[1]).powi(2)).sqrt();
+                if !(*thickness > 0.0 && *thickness <= chord / 2.0) {
+                    p.push(format!("fluid.{k}.thickness = {thickness}: must be in (0, chord/2 = {})", chord / 2.0));
+                }
+            }
+        }
+        if let Some(VelocityField::TaylorGreen { wavelength, .. }) = &f.velocity
+            && !(*wavelength > 0.0)
+        {
+            p.push(format!("fluid.{k}.velocity.wavelength = {wavelength}: must be positive"));
+        }
+    }
+    for (k, w) in c.wall.iter().enumerate() {
+        if w.layers == 0 {
+            p.push(format!("wall.{k}.layers = 0: a wall needs at least one layer (4 fill the kernel support)"));
+        }
+        if w.points.len() < 2 {
+            p.push(format!("wall.{k}.points: a wall needs at least 2 points, got {}", w.points.len()));
+        }
+        for s in w.points.windows(2) {
+            if s[0] == s[1] {
+                p.push(format!("wall.{k}.points: repeated point {:?} makes a zero-length segment", s[0]));
+            }
+        }
+    }
+    let mut seen = std::collections::HashSet::new();
+    for (k, probe) in c.probe.iter().enumerate() {
+        if !seen.insert(probe.name().to_string()) {
+            p.push(format!("probe.{k}.name = '{}': used twice", probe.name()));
+        }
+        if probe.name().is_empty() || probe.name().contains(['/', '\\']) {
+            p.push(format!("probe.{k}.name = '{}': must be a plain file name", probe.name()));
+        }
+        match probe {
+            ProbeSpec::Front { material, .. } if !c.materials.contains_key(material) => {
+                p.push(format!("probe.{k}.material = '{material}': no such material (known: {})", names(c)));
+            }
+            ProbeSpec::VelocityProfile { points, .. } if *points < 2 => {
+                p.push(format!("probe.{k}.points = {points}: a profile needs at least 2 points"));
+            }
+            _ => {}
+        }
+        if let Some(d) = &c.domain {
+            let inside = |q: [f64; 2]| q[0] >= d.min[0] && q[0] <= d.max[0] && q[1] >= d.min[1] && q[1] <= d.max[1];
+            let outside = match probe {
+                ProbeSpec::Elevation { x, .. } => !(x >= &d.min[0] && x <= &d.max[0]),
+                ProbeSpec::Pressure { point, .. } => !inside(*point),
+                ProbeSpec::VelocityProfile { start, end, .. } => !inside(*start) || !inside(*end),
+                ProbeSpec::Front { .. } => false,
+            };
+            if outside {
+                p.push(format!("probe.{k} ('{}'): lies outside the domain {:?}–{:?}", probe.name(), d.min, d.max));
+            }
+        }
+    }
+    if let Some(d) = &c.domain {
+        if !(d.min[0] < d.max[0] && d.min[1] < d.max[1]) {
+            p.push(format!("domain: min {:?} is not below max {:?}", d.min, d.max));
+        }
+        for f in &c.fluid {
+            let Ok(shape) = f.shape() else { continue };
+            let (lo, hi) = geometry::bounds(&shape);
+            if lo[0] < d.min[0] || lo[1] < d.min[1] || hi[0] > d.max[0] || hi[1] > d.max[1] {
+                p.push(format!("fluid block of '{}' reaches outside the domain", f.material));
+            }
+        }
+    }
+    p
+}
+
+fn names(c: &Case) -> String {
+    c.materials.keys().cloned().collect::<Vec<_>>().join(", ")
+}

@@ -1,0 +1,307 @@
+//! The time loop of `isph run`: steps, frames, probes, progress and the summary. Every file it
+//! writes is complete at any moment: frames and the summary are replaced atomically, probe rows
+//! are appended whole.
+
+use crate::case::{BuildReport, Case};
+use crate::output::{PvdWriter, write_atomic, write_particles};
+use crate::neighbours::PairList;
+use crate::particles::Kind;
+use crate::physics::free_surface;
+use crate::physics::timestep::Limit;
+use crate::probes::Probes;
+use crate::state::State;
+use crate::step::{self, StepError, Workspace};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub out: PathBuf,
+    /// Replace an existing, non-empty output folder.
+    pub force: bool,
+    /// Show a progress bar (only drawn on a terminal).
+    pub progress: bool,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("output folder {0} exists and is not empty; pass --force to overwrite it or choose another --out")]
+    OutputExists(PathBuf),
+    #[error("cannot write output in {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{0}")]
+    Setup(String),
+    #[error("the run stopped: {source} (last good frame and summary are in {out})")]
+    Step { source: StepError, out: PathBuf },
+}
+
+/// Per-limit counts of the time-step constraint that set Δt.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct TimeStepHistory {
+    pub min_s: f64,
+    pub max_s: f64,
+    pub mean_s: f64,
+    pub limited_by: BTreeMap<&'static str, u64>,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Summary {
+    pub case: String,
+    pub finished: bool,
+    /// Why the run stopped early, if it did.
+    pub error: Option<String>,
+    pub particles: BuildReport,
+    pub simulated_time_s: f64,
+    pub end_time_s: f64,
+    pub steps: u64,
+    pub wall_time_s: f64,
+    pub time_per_step_s: f64,
+    pub particle_steps_per_s: f64,
+    pub ppe_iterations_mean: f64,
+    pub ppe_iterations_max: usize,
+    pub ppe_residual_max: f64,
+    /// Share of the step time spent in the PPE (assembly, solve, correction).
+    pub ppe_time_fraction: f64,
+    pub neighbour_time_fraction: f64,
+    pub time_step: TimeStepHistory,
+    /// Relative change of the total fluid mass since the start.
+    pub mass_error: f64,
+    /// Relative change since the start of the mean kernel volume fraction Σ_j V_j W_ij of
+    /// interior fluid particles (compression shows here; Σ V_i itself is constant).
+    pub volume_error: f64,
+    pub frames: usize,
+}
+
+/// Total fluid mass, and the mean kernel volume fraction Σ_j V_j W_ij (self included) of interior
+/// fluid particles: 1 for an uncompressed lattice, so its drift measures volume loss.
+fn fluid_totals(s: &State<2>, pairs: &PairList<2>) -> (f64, f64) {
+    let p = &s.particles;
+    let w0 = s.kernel.w(0.0);
+    let (mut mass, mut fraction, mut count) = (0.0, 0.0, 0usize);
+    for i in 0..p.len() {
+        if p.kind[i] != Kind::Fluid {
+            continue;
+        }
+        mass += p.mass(i);
+        if !p.free_surface[i] && p.div_position[i] > s.settings.free_surface_threshold + s.settings.shifting_band {
+            let sum: f64 = pairs.range(i).map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k]).sum();
+            fraction += sum + p.volume[i] * w0;
+            count += 1;
+        }
+    }
+    (mass, if count > 0 { fraction / count as f64 } else { 1.0 })
+}
+
+/// Prepares the output folder: refuses a non-empty one unless forced.
+fn prepare_output(opts: &RunOptions) -> Result<(), RunError> {
+    let io = |source| RunError::Io { path: opts.out.clone(), source };
+    if opts.out.exists() {
+        let non_empty = std::fs::read_dir(&opts.out).map_err(io)?.next().is_some();
+        if non_empty && !opts.force {
+            return Err(RunError::OutputExists(opts.out.clone()));
+        }
+        if non_empty {
+            for sub in ["particles", "probes"] {
+                let p = opts.out.join(sub);
+                if p.exists() {
+                    std::fs::remove_dir_all(&p).map_err(io)?;
+                }
+            }
+        }
+    }
+    std::fs::create_dir_all(opts.out.join("particles")).map_err(io)?;
+    Ok(())
+}
+
+struct Frames {
+    pvd: PvdWriter,
+    dir: PathBuf,
+    count: usize,
+}
+
+impl Frames {
+    fn write(&mut self, s: &State<2>, label: &str) -> std::io::Result<()> {
+        let name = format!("{label}_{:05}.vtu", self.count);
+        write_particles(&self.dir.join(&name), &s.particles, &[])?;
+        self.pvd.add(s.time, format!("particles/{name}"))?;
+        self.count += 1;
+        Ok(())
+    }
+}
+
+/// Runs a built case to its end time, writing everything under `opts.out`.
+pub fn run(case: &Case, mut state: State<2>, report: BuildReport, opts: &RunOptions) -> Result<Summary, RunError> {
+    prepare_output(opts)?;
+    let out = opts.out.clone();
+    let io = |source| RunError::Io { path: out.clone(), source };
+    let resolved = serde_json::to_string_pretty(case).map_err(|e| RunError::Setup(e.to_string()))?;
+    write_atomic(&out.join("case.json"), resolved.as_bytes()).map_err(io)?;
+
+    let mut summary = Summary {
+        case: case.name.clone(),
+        particles: report,
+        end_time_s: case.time.end,
+        time_step: TimeStepHistory { min_s: f64::INFINITY, ..Default::default() },
+        ..Default::default()
+    };
+    write_summary(&out, &summary).map_err(io)?;
+
+    let mut ws = Workspace::new(&state).map_err(RunError::Setup)?;
+    step::reorder(&mut state, &mut ws).map_err(|source| RunError::Step { source, out: out.clone() })?;
+    let threshold = state.settings.free_surface_threshold;
+    free_surface::detect(&mut state.particles, &ws.neighbours.pairs, threshold, state.settings.dx);
+    let mut probes = Probes::create(&case.probe, &state, &out.join("probes")).map_err(io)?;
+    let mut frames = Frames { pvd: PvdWriter::new(out.join("particles.pvd")), dir: out.join("particles"), count: 0 };
+    if case.output.frames {
+        frames.write(&state, "frame").map_err(io)?;
+    }
+    probes.sample(&state).map_err(io)?;
+    probes.sample_profiles(&state).map_err(io)?;
+
+    let (mass0, volume0) = fluid_totals(&state, &ws.neighbours.pairs);
+    let progress = if opts.progress { ProgressBar::new(1000) } else { ProgressBar::hidden() };
+    progress.set_style(
+        ProgressStyle::with_template("{bar:30} {percent:>3}% t={msg} [{elapsed_precise}<{eta_precise}]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let started = Instant::now();
+    let mut next_frame = case.output.interval;
+    let mut next_probe = case.output.probe_interval;
+    let (mut iterations_sum, mut ppe_seconds, mut neighbour_seconds, mut step_seconds) = (0usize, 0.0, 0.0, 0.0);
+    let end = case.time.end;
+    let mut limits: BTreeMap<&'static str, u64> = Limit::ALL.iter().map(|l| (l.name(), 0)).collect();
+
+    let result = loop {
+        if state.time >= end * (1.0 - 1e-12) {
+            break Ok(());
+        }
+        let remaining = end - state.time;
+        let stats = match step::step(&mut state, &mut ws, remaining) {
+            Ok(s) => s,
+            Err(e) => break Err(e),
+        };
+        summary.steps += 1;
+        iterations_sum += stats.ppe.iterations;
+        summary.ppe_iterations_max = summary.ppe_iterations_max.max(stats.ppe.iterations);
+        summary.ppe_residual_max = summary.ppe_residual_max.max(stats.ppe.relative_residual);
+        ppe_seconds += stats.seconds.pressure;
+        neighbour_seconds += stats.seconds.neighbours;
+        step_seconds += stats.seconds.total;
+        let h = &mut summary.time_step;
+        h.min_s = h.min_s.min(stats.dt);
+        h.max_s = h.max_s.max(stats.dt);
+        *limits.entry(stats.limit.name()).or_default() += 1;
+
+        if state.time >= next_probe - 1e-12 {
+            probes.sample(&state).map_err(io)?;
+            next_probe = state.time + case.output.probe_interval;
+        }
+        probes.sample_profiles(&state).map_err(io)?;
+        if case.output.frames && state.time >= next_frame - 1e-12 {
+            frames.write(&state, "frame").map_err(io)?;
+            next_frame += case.output.interval;
+            while next_frame <= state.time {
+                next_frame += case.output.interval;
+            }
+            fill_summary(&mut summary, &state, &ws.neighbours.pairs, started, iterations_sum, ppe_seconds, neighbour_seconds, step_seconds, mass0, volume0, &limits, frames.count);
+            write_summary(&out, &summary).map_err(io)?;
+        }
+        progress.set_position((1000.0 * state.time / end) as u64);
+        progress.set_message(format!(
+            "{:.4} s  step {}  dt {:.2e} ({})  PPE {} it",
+            state.time,
+            state.step,
+            stats.dt,
+            stats.limit.name(),
+            stats.ppe.iterations
+        ));
+    };
+    progress.finish_and_clear();
+    fill_summary(&mut summary, &state, &ws.neighbours.pairs, started, iterations_sum, ppe_seconds, neighbour_seconds, step_seconds, mass0, volume0, &limits, frames.count);
+    match result {
+        Ok(()) => {
+            summary.finished = true;
+            write_summary(&out, &summary).map_err(io)?;
+            Ok(summary)
+        }
+        Err(source) => {
+            // Keep the failing state for inspection next to the last good frame.
+            let _ = frames.write(&state, "failed");
+            summary.error = Some(source.to_string());
+            write_summary(&out, &summary).map_err(io)?;
+            Err(RunError::Step { source, out })
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fill_summary(
+    summary: &mut Summary,
+    s: &State<2>,
+    pairs: &PairList<2>,
+    started: Instant,
+    iterations_sum: usize,
+    ppe_seconds: f64,
+    neighbour_seconds: f64,
+    step_seconds: f64,
+    mass0: f64,
+    volume0: f64,
+    limits: &BTreeMap<&'static str, u64>,
+    frames: usize,
+) {
+    let steps = summary.steps.max(1) as f64;
+    summary.simulated_time_s = s.time;
+    summary.wall_time_s = started.elapsed().as_secs_f64();
+    summary.time_per_step_s = step_seconds / steps;
+    summary.particle_steps_per_s = if step_seconds > 0.0 { s.particles.len() as f64 * steps / step_seconds } else { 0.0 };
+    summary.ppe_iterations_mean = iterations_sum as f64 / steps;
+    summary.ppe_time_fraction = if step_seconds > 0.0 { ppe_seconds / step_seconds } else { 0.0 };
+    summary.neighbour_time_fraction = if step_seconds > 0.0 { neighbour_seconds / step_seconds } else { 0.0 };
+    summary.time_step.mean_s = s.time / steps;
+    summary.time_step.limited_by = limits.clone();
+    let (mass, volume) = fluid_totals(s, pairs);
+    summary.mass_error = (mass - mass0) / mass0;
+    summary.volume_error = (volume - volume0) / volume0;
+    summary.frames = frames;
+}
+
+fn write_summary(out: &Path, summary: &Summary) -> std::io::Result<()> {
+    let mut s = summary.clone();
+    if !s.time_step.min_s.is_finite() {
+        s.time_step.min_s = 0.0;
+    }
+    let text = serde_json::to_string_pretty(&s).map_err(std::io::Error::other)?;
+    write_atomic(&out.join("summary.json"), text.as_bytes())
+}
+
+/// What `isph check` reports about the work a case will take.
+#[derive(Clone, Copy, Debug)]
+pub struct Estimate {
+    pub initial_dt: f64,
+    pub initial_limit: Limit,
+    /// Velocity scale used for the CFL estimate: the largest of the initial speeds and the
+    /// free-fall speed √(2 g H) over the fluid's height H.
+    pub velocity_scale: f64,
+    pub steps: f64,
+    pub particle_steps: f64,
+}
+
+pub fn estimate(case: &Case, s: &State<2>) -> Estimate {
+    let (initial_dt, initial_limit) = crate::physics::timestep::choose(s);
+    let p = &s.particles;
+    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
+    let (lo, hi) = fluid.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| (lo.min(p.position[i][1]), hi.max(p.position[i][1])));
+    let fall = (2.0 * s.gravity.norm() * (hi - lo).max(0.0)).sqrt();
+    let speed = fluid.iter().map(|&i| p.velocity[i].norm()).fold(0.0, f64::max);
+    let velocity_scale = fall.max(speed);
+    let st = &s.settings;
+    let mut dt = initial_dt;
+    if velocity_scale > 0.0 {
+        dt = dt.min(st.cfl * s.h() / velocity_scale);
+    }
+    let steps = (case.time.end / dt).ceil();
+    Estimate { initial_dt, initial_limit, velocity_scale, steps, particle_steps: steps * p.len() as f64 }
+}
