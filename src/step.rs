@@ -123,6 +123,8 @@ pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>, max_dt: f64
         .map_err(|source| StepError::Pressure { step: step_no, time, source })?;
     let ppe_seconds = t0.elapsed().as_secs_f64();
 
+    walls::block_penetrating_velocities(s, &ws.neighbours.pairs);
+
     // Centred position update (eq. 10).
     advect::centred(&mut s.particles, &s.domain, &ws.position_old, &ws.velocity_old, dt);
 
@@ -139,7 +141,8 @@ pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>, max_dt: f64
         p.div_position = div;
         gradient::correction_matrices(p, pairs, &mut ws.correction);
         let p = &s.particles;
-        gradient::vector_gradient(p, pairs, &ws.correction, |_, j| p.velocity[j], &mut ws.velocity_gradient);
+        let velocity_seen = |i: usize, j: usize| walls::velocity_seen_by(s, i, j);
+        gradient::vector_gradient(p, pairs, &ws.correction, velocity_seen, &mut ws.velocity_gradient);
         max_shift_dx = shifting::apply(s, pairs, &ws.velocity_gradient, dt).max_shift_dx;
     }
 

@@ -78,17 +78,24 @@ pub fn detect<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, thresho
     let mut div = std::mem::take(&mut p.div_position);
     divergence_of_position(p, pairs, &mut div);
     p.div_position = div;
-    let (kind, div) = (&p.kind, &p.div_position);
+    let pp = &*p;
     let fluid_flags: Vec<bool> = (0..p.len())
         .into_par_iter()
-        .map(|i| kind[i] == Kind::Fluid && (div[i] < threshold || pairs.range(i).len() < MIN_NEIGHBOURS))
+        .map(|i| {
+            pp.kind[i] == Kind::Fluid
+                && (pairs.range(i).len() < MIN_NEIGHBOURS || pp.div_position[i] < threshold)
+        })
         .collect();
     for i in 0..p.len() {
-        if kind[i] == Kind::Fluid {
+        if p.kind[i] == Kind::Fluid {
             p.free_surface[i] = fluid_flags[i];
         }
     }
 }
+
+/// Half-angle cosine of the cone along the outward normal that must be empty of filled
+/// neighbours for a particle to be on the surface (45°).
+pub const OPEN_CONE_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
 /// Unit outward normal −Σ_j V_j ∇_i W_ij / |…| (zero where the sum vanishes).
 pub fn outward_normal<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, i: usize) -> Vector<D> {

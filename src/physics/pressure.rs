@@ -4,8 +4,9 @@
 //! Unknowns are the fluid particles and the wall-layer particles. Free-surface particles are
 //! Dirichlet rows (p = 0). Dummy particles are not unknowns: wherever one appears, its pressure
 //! is its wall particle's plus the Neumann condition ∂p/∂n = ρ(ũ* − u_wall)·n/Δt continued
-//! through the wall, which is the hydrostatic pressure at rest. Wall rows carry the same
-//! Laplacian with no source, so the wall layer is the harmonic continuation of the fluid.
+//! through the wall, which is the hydrostatic pressure at rest. A wall particle's pressure is
+//! extrapolated from the fluid beside it (Adami et al. 2012 style), so it never carries
+//! pressure along the wall away from the fluid that causes it.
 
 use crate::linalg::{BiCgStab, CsrMatrix, SolveError, SolveReport};
 use crate::neighbours::PairList;
@@ -23,7 +24,7 @@ const NO_ROW: u32 = u32::MAX;
 enum RowKind {
     /// Interior fluid: Laplacian = ∇·u*/Δt.
     Fluid,
-    /// Wall layer: Laplacian = 0.
+    /// Wall layer: extrapolated from the fluid beside it (see `wall_row`).
     Wall,
     /// p = 0: free-surface fluid, or wall particles with no fluid near them.
     Dirichlet,
@@ -55,6 +56,46 @@ pub struct PpeStats {
     pub pinned: bool,
 }
 
+/// α = ½(1 − cos(π(∇·r − threshold)/band)) inside the band above the threshold, 1 beyond it.
+fn surface_ramp(div_position: f64, threshold: f64, band: f64) -> f64 {
+    if band <= 0.0 || div_position >= threshold + band {
+        1.0
+    } else {
+        let x = ((div_position - threshold) / band).clamp(0.0, 1.0);
+        0.5 * (1.0 - (std::f64::consts::PI * x).cos())
+    }
+}
+
+/// Row of wall particle w: p_w − Σ_f ω_f p_f = ∇p_w·Σ_f ω_f (r_w − r_f), with Shepard weights
+/// ω_f over fluid neighbours and the wall's pressure gradient ρ̃(g_t + a_n n). Exact for the
+/// hydrostatic field, including at a waterline and in corners.
+fn wall_row<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    w: usize,
+    r: usize,
+    row_of: &[u32],
+    wall_gradient: &[Vector<D>],
+    entries: &mut Vec<(u32, f64)>,
+) -> f64 {
+    let total: f64 = pairs
+        .range(w)
+        .filter(|&k| p.kind[pairs.neighbour[k] as usize] == Kind::Fluid)
+        .map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k])
+        .sum();
+    entries.push((r as u32, 1.0));
+    let mut offset = Vector::<D>::zero();
+    for k in pairs.range(w) {
+        let f = pairs.neighbour[k] as usize;
+        if p.kind[f] == Kind::Fluid {
+            let weight = p.volume[f] * pairs.w[k] / total;
+            entries.push((row_of[f], -weight));
+            offset += pairs.rij[k] * weight;
+        }
+    }
+    wall_gradient[w].dot(&offset)
+}
+
 /// −m_j 8/(ρ_i+ρ_j)² (r_ij·∇W)/(r_ij²+η²) ≥ 0: the Shao & Lo (2003) Laplacian (eq. 8), sign
 /// flipped so that the matrix has a positive diagonal.
 #[inline]
@@ -64,8 +105,20 @@ fn laplacian_coefficient<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, 
     -p.mass(j) * 8.0 / (rho_sum * rho_sum) * pairs.f[k] * r2 / (r2 + eta2)
 }
 
-/// ∇·u* with walls as zero-gradient ghosts (their flux enters through the Neumann condition).
-fn divergence<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, l: &[Matrix<D>], u: &[Vector<D>], out: &mut Vec<f64>) {
+/// ∇·u* over fluid neighbours, plus the approach of the fluid toward walls: a wall neighbour j
+/// contributes V_j ((u_wall − uⁿ_i)·n_j)(n_j·L_i∇W_ij) where particle i moves into the wall, so
+/// the pressure stops it. The rest of the wall condition (body force, viscous acceleration)
+/// enters through the Neumann continuation into the dummies; a particle leaving a wall is not
+/// pulled back (it separates as a free surface would).
+#[allow(clippy::too_many_arguments)]
+fn divergence<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    l: &[Matrix<D>],
+    u: &[Vector<D>],
+    wall_velocity: &(dyn Fn(u16) -> Vector<D> + Sync),
+    out: &mut Vec<f64>,
+) {
     out.resize(p.len(), 0.0);
     out.par_iter_mut().enumerate().for_each(|(i, d)| {
         *d = 0.0;
@@ -74,15 +127,20 @@ fn divergence<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, l: &[Matrix
         }
         for k in pairs.range(i) {
             let j = pairs.neighbour[k] as usize;
+            let g = corrected_grad(&l[i], pairs, k);
             if p.kind[j] == Kind::Fluid {
-                *d += p.volume[j] * (u[j] - u[i]).dot(&corrected_grad(&l[i], pairs, k));
+                *d += p.volume[j] * (u[j] - u[i]).dot(&g);
+            } else if fills(p, j) {
+                let n = p.wall_normal[j];
+                let approach = (wall_velocity(p.wall_body[j]) - p.velocity[i]).dot(&n);
+                *d += p.volume[j] * approach * n.dot(&g);
             }
         }
     });
 }
 
-/// ρ̃ (g_t + a_n n) at wall particles, with a_n = (ũ* − u_wall)·n/Δt and Shepard averages ρ̃, ũ*
-/// over fluid neighbours; `has_fluid` marks wall particles with any fluid neighbour.
+/// ρ̃ (g_t + a_n n) at wall particles, with a_n = (ũ* − ũⁿ)·n/Δt the normal acceleration of the
+/// fluid next to the wall (Shepard averages over fluid neighbours); `has_fluid` marks wall particles with any fluid neighbour.
 fn wall_pressure_gradient<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
@@ -107,13 +165,13 @@ fn wall_pressure_gradient<const D: usize>(
                 let w = p.volume[j] * pairs.w[k];
                 wsum += w;
                 rho += w * p.density[j];
-                vel += u[j] * w;
+                vel += (u[j] - p.velocity[j]) * w;
             }
         }
         if wsum > 0.0 {
             *any = true;
             let n = p.wall_normal[i];
-            let normal_acceleration = ((vel / wsum) - u[i]).dot(&n) / dt;
+            let normal_acceleration = (vel / wsum).dot(&n) / dt;
             let tangential_force = gravity - n * gravity.dot(&n);
             *g = (tangential_force + n * normal_acceleration) * (rho / wsum);
         }
@@ -133,7 +191,8 @@ impl<const D: usize> Ppe<D> {
     ) -> Result<PpeStats, SolveError> {
         let p = &s.particles;
         let n = p.len();
-        divergence(p, pairs, l, u_star, &mut self.divergence);
+        let wall_velocity = |b: u16| s.wall_velocity(b);
+        divergence(p, pairs, l, u_star, &wall_velocity, &mut self.divergence);
         let mut has_fluid = Vec::new();
         wall_pressure_gradient(p, pairs, u_star, s.gravity, dt, &mut self.wall_gradient, &mut has_fluid);
 
@@ -164,6 +223,7 @@ impl<const D: usize> Ppe<D> {
             }
         }
         let eta2 = s.eta2();
+        let (threshold, band) = (s.settings.free_surface_threshold, s.settings.shifting_band);
         let row_of = &self.row_of;
         let wall_gradient = &self.wall_gradient;
         let divergence = &self.divergence;
@@ -178,8 +238,11 @@ impl<const D: usize> Ppe<D> {
                 entries.push((r as u32, 1.0));
                 return 0.0;
             }
+            if row_kind[r] == RowKind::Wall {
+                return wall_row(p, pairs, i, r, row_of, wall_gradient, entries);
+            }
             let mut diag = 0.0;
-            let mut rhs = if row_kind[r] == RowKind::Fluid { -divergence[i] / dt } else { 0.0 };
+            let mut rhs = -divergence[i] / dt;
             // Shao & Lo coefficients a_ij ≥ 0 and their first moment B_i = Σ a_ij r_ij, which
             // is non-zero where the support is truncated (free surface).
             let mut moment = Vector::<D>::zero();
@@ -209,6 +272,16 @@ impl<const D: usize> Ppe<D> {
                 diag += a;
                 rhs += a * offset;
                 entries.push((col, -a));
+            }
+            // Near-surface ramp (Chow et al. 2018, method-notes 16b): across the band above the
+            // free-surface threshold, scale the couplings and the source so that pressure blends
+            // smoothly from the surface value 0 instead of jumping at the threshold.
+            let ramp = surface_ramp(p.div_position[i], threshold, band);
+            if ramp < 1.0 {
+                for e in entries.iter_mut() {
+                    e.1 *= ramp;
+                }
+                rhs *= ramp;
             }
             entries.push((r as u32, diag));
             entries.sort_unstable_by_key(|e| e.0);

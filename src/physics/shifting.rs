@@ -6,7 +6,7 @@
 
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
-use crate::physics::free_surface;
+use crate::physics::{free_surface, walls};
 use crate::state::State;
 use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
@@ -38,6 +38,7 @@ fn shift_of<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: usize, dt: f64
         }
         shift -= n * shift.dot(&n);
     }
+    let shift = walls::block_penetration(s, pairs, i, shift, false);
     let cap = st.shifting_cap_dx * st.dx;
     let len = shift.norm();
     if len > cap { shift * (cap / len) } else { shift }

@@ -37,6 +37,24 @@ pub fn dummy_pressure_offset<const D: usize>(p: &Particles<D>, d: usize, gradien
     gradient[w].dot(&(p.position[d] - p.position[w]))
 }
 
+/// Velocity of particle j as fluid particle i sees it in a gradient: its own for fluid; the wall
+/// velocity for a no-slip wall; for a free-slip wall, i's velocity with the normal component
+/// taken from the wall (no tangential shear against a frictionless wall).
+pub fn velocity_seen_by<const D: usize>(s: &State<D>, i: usize, j: usize) -> Vector<D> {
+    let p = &s.particles;
+    if p.kind[j] == Kind::Fluid {
+        return p.velocity[j];
+    }
+    let wall = s.wall_velocity(p.wall_body[j]);
+    match s.walls[p.wall_body[j] as usize].condition {
+        crate::state::WallCondition::NoSlip => wall,
+        crate::state::WallCondition::FreeSlip => {
+            let n = p.wall_normal[j];
+            p.velocity[i] - n * (p.velocity[i] - wall).dot(&n)
+        }
+    }
+}
+
 /// Moves wall bodies with their prescribed velocity.
 pub fn move_bodies<const D: usize>(s: &mut State<D>, dt: f64) {
     let velocities: Vec<Vector<D>> = (0..s.walls.len()).map(|b| s.wall_velocity(b as u16)).collect();
@@ -65,4 +83,52 @@ pub fn impose_velocity<const D: usize>(s: &mut State<D>) {
             *u = velocities[body[i] as usize];
         }
     });
+}
+
+/// Closest approach to a wall surface, in units of dx, below which a fluid particle may not
+/// move further toward the wall (method-notes §1.6 item 24).
+pub const MIN_WALL_DISTANCE_DX: f64 = 0.5;
+
+/// Removes from `v` (a velocity or a shift of fluid particle i) its component into any wall
+/// whose surface is closer than `MIN_WALL_DISTANCE_DX`·dx. `relative_to_wall` subtracts the wall
+/// velocity first (for velocities; not for shifts).
+pub fn block_penetration<const D: usize>(
+    s: &State<D>,
+    pairs: &crate::neighbours::PairList<D>,
+    i: usize,
+    mut v: Vector<D>,
+    relative_to_wall: bool,
+) -> Vector<D> {
+    let p = &s.particles;
+    let limit = MIN_WALL_DISTANCE_DX * s.settings.dx;
+    for k in pairs.range(i) {
+        let j = pairs.neighbour[k] as usize;
+        if p.kind[j] != Kind::Wall {
+            continue;
+        }
+        let n = p.wall_normal[j];
+        // Distance of i from the wall surface through j's surface point.
+        let d = (pairs.rij[k] + (p.position[j] - p.wall_point[j])).dot(&n);
+        if d < limit {
+            let wall = if relative_to_wall { s.wall_velocity(p.wall_body[j]) } else { Vector::zero() };
+            let approach = (v - wall).dot(&n);
+            if approach < 0.0 {
+                v -= n * approach;
+            }
+        }
+    }
+    v
+}
+
+/// Applies `block_penetration` to the velocity of every fluid particle.
+pub fn block_penetrating_velocities<const D: usize>(s: &mut State<D>, pairs: &crate::neighbours::PairList<D>) {
+    let new: Vec<Vector<D>> = (0..s.particles.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|i| {
+            let u = s.particles.velocity[i];
+            if s.particles.kind[i] == Kind::Fluid { block_penetration(s, pairs, i, u, true) } else { u }
+        })
+        .collect();
+    s.particles.velocity = new;
 }
