@@ -345,16 +345,21 @@ impl<const D: usize> Ppe<D> {
                 });
         }
         if pinned {
-            // Make the Neumann problem compatible before pinning.
+            // Make the Neumann problem compatible before pinning: remove the mean source of
+            // the Laplacian rows (wall rows are extrapolations and keep their offsets).
             let (sum, count) = self
                 .row_kind
                 .iter()
                 .zip(&self.rhs)
-                .filter(|(k, _)| **k != RowKind::Dirichlet)
+                .filter(|(k, _)| **k == RowKind::Fluid)
                 .fold((0.0, 0usize), |(s, c), (_, v)| (s + v, c + 1));
             let mean = if count > 0 { sum / count as f64 } else { 0.0 };
             for (k, v) in self.row_kind.iter().zip(self.rhs.iter_mut()) {
-                *v = if *k == RowKind::Dirichlet { 0.0 } else { *v - mean };
+                match k {
+                    RowKind::Fluid => *v -= mean,
+                    RowKind::Dirichlet => *v = 0.0,
+                    RowKind::Wall => {}
+                }
             }
         }
 

@@ -8,7 +8,7 @@ use crate::vector::Vector;
 use rayon::prelude::*;
 
 /// Cap on the Morris et al. (1997) extrapolation factor β = 1 + d_wall/d_fluid.
-pub const NO_SLIP_BETA_MAX: f64 = 1.5;
+pub const NO_SLIP_BETA_MAX: f64 = 8.0;
 
 /// Velocity difference u_i − u_j that fluid particle i sees from wall/dummy particle j under a
 /// no-slip condition: β (u_i − u_wall), with the wall velocity extrapolated through the wall
