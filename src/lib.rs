@@ -1,6 +1,7 @@
 //! isph: multi-phase incompressible SPH for landslide-generated tsunamis, after Xenakis, Lind,
 //! Stansby & Rogers (2017), Proc. R. Soc. A 473:20160674.
 
+pub mod bench;
 pub mod case;
 pub mod kernel;
 pub mod linalg;
@@ -12,5 +13,6 @@ pub mod probes;
 pub mod run;
 pub mod vector;
 pub mod physics;
+pub mod validate;
 pub mod state;
 pub mod step;

@@ -116,7 +116,6 @@ fn real_main() -> Result<()> {
                 estimate.steps, estimate.velocity_scale, estimate.particle_steps
             );
         }
-        #[cfg(any())]
         Command::Validate { name, out, fast } => {
             let out = out.unwrap_or_else(|| PathBuf::from("validation/results").join(&name));
             let names: Vec<&str> = if name == "all" { isph::validate::NAMES.to_vec() } else { vec![name.as_str()] };
@@ -133,12 +132,9 @@ fn real_main() -> Result<()> {
                 bail!("validation failed: {}", failed.join(", "));
             }
         }
-        #[cfg(any())]
         Command::Bench { resolutions, time } => {
             println!("{}", isph::bench::dam_break_table(&resolutions, time)?);
         }
-        #[allow(unreachable_patterns)]
-        _ => bail!("not yet"),
     }
     Ok(())
 }

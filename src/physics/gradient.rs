@@ -75,3 +75,22 @@ pub fn vector_gradient<const D: usize>(
         }
     });
 }
+
+/// Corrected gradient of a scalar field at particle i, using `value_of(j)`.
+pub fn scalar_gradient<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    correction: &[Matrix<D>],
+    value_of: impl Fn(usize) -> f64,
+    i: usize,
+) -> Vector<D> {
+    let fi = value_of(i);
+    let mut g = Vector::zero();
+    for k in pairs.range(i) {
+        let j = pairs.neighbour[k] as usize;
+        if fills(p, j) {
+            g += corrected_grad(&correction[i], pairs, k) * (p.volume[j] * (value_of(j) - fi));
+        }
+    }
+    g
+}

@@ -424,13 +424,5 @@ fn correct_velocity<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, l
 
 /// Pressure gradient ∇p/ρ of fluid particle i over its filled neighbours.
 pub fn pressure_gradient<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, l: &[Matrix<D>], i: usize) -> Vector<D> {
-    let mut g = Vector::zero();
-    for k in pairs.range(i) {
-        let j = pairs.neighbour[k] as usize;
-        if !fills(p, j) {
-            continue;
-        }
-        g += corrected_grad(&l[i], pairs, k) * (p.volume[j] * (p.pressure[j] - p.pressure[i]));
-    }
-    g / p.density[i]
+    crate::physics::gradient::scalar_gradient(p, pairs, l, |j| p.pressure[j], i) / p.density[i]
 }

@@ -1,0 +1,120 @@
+//! Validations behind `isph validate NAME`: each runs a case against its reference and returns
+//! metrics with pass limits; full runs also write CSV data and PNG plots. `fast` is the coarse
+//! version that `cargo test` runs.
+
+pub mod analytic;
+mod channel;
+mod dam_break;
+mod hydrostatic;
+mod operators;
+mod taylor_green;
+
+use crate::case::{self, Case};
+use crate::state::State;
+use crate::step::{self, Workspace};
+use anyhow::{Context, Result};
+use std::path::Path;
+
+pub const NAMES: [&str; 6] = ["operators", "hydrostatic", "poiseuille", "couette", "taylor_green", "dam_break"];
+
+/// One checked quantity.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Metric {
+    pub name: String,
+    pub value: f64,
+    /// Human-readable criterion, e.g. "< 0.02".
+    pub criterion: String,
+    pub passed: bool,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Report {
+    pub name: String,
+    pub fast: bool,
+    pub metrics: Vec<Metric>,
+    /// Files written (plots, data), relative to the output folder.
+    pub files: Vec<String>,
+}
+
+impl Report {
+    fn new(name: &str, fast: bool) -> Self {
+        Self { name: name.into(), fast, metrics: Vec::new(), files: Vec::new() }
+    }
+    fn below(&mut self, name: impl Into<String>, value: f64, limit: f64) {
+        self.metrics.push(Metric { name: name.into(), value, criterion: format!("< {limit}"), passed: value < limit });
+    }
+    fn above(&mut self, name: impl Into<String>, value: f64, limit: f64) {
+        self.metrics.push(Metric { name: name.into(), value, criterion: format!("> {limit}"), passed: value > limit });
+    }
+    fn holds(&mut self, name: impl Into<String>, ok: bool, what: &str) {
+        self.metrics.push(Metric { name: name.into(), value: if ok { 1.0 } else { 0.0 }, criterion: what.into(), passed: ok });
+    }
+    pub fn passed(&self) -> bool {
+        self.metrics.iter().all(|m| m.passed)
+    }
+    pub fn metric(&self, name: &str) -> Option<&Metric> {
+        self.metrics.iter().find(|m| m.name == name)
+    }
+    /// A Markdown table of the metrics.
+    pub fn render(&self) -> String {
+        let mut s = format!(
+            "## {} ({}) — {}\n\n| metric | value | criterion | result |\n|---|---|---|---|\n",
+            self.name,
+            if self.fast { "fast" } else { "full" },
+            if self.passed() { "PASS" } else { "FAIL" }
+        );
+        for m in &self.metrics {
+            s += &format!("| {} | {:.4e} | {} | {} |\n", m.name, m.value, m.criterion, if m.passed { "pass" } else { "FAIL" });
+        }
+        s
+    }
+}
+
+/// Runs one validation, writing its data and plots into `out`.
+pub fn run(name: &str, out: &Path, fast: bool) -> Result<Report> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let report = match name {
+        "operators" => operators::run(fast),
+        "hydrostatic" => hydrostatic::run(out, fast),
+        "poiseuille" => channel::run(channel::Flow::Poiseuille, out, fast),
+        "couette" => channel::run(channel::Flow::Couette, out, fast),
+        "taylor_green" => taylor_green::run(out, fast),
+        "dam_break" => dam_break::run(out, fast),
+        other => anyhow::bail!("unknown validation '{other}' (known: {})", NAMES.join(", ")),
+    }?;
+    let json = serde_json::to_string_pretty(&report)?;
+    crate::output::write_atomic(&out.join("report.json"), json.as_bytes())?;
+    crate::output::write_atomic(&out.join("report.md"), report.render().as_bytes())?;
+    Ok(report)
+}
+
+/// Loads a case from `cases/` (the repository's, found from the crate root) with overrides.
+fn load_case(file: &str, sets: &[String]) -> Result<Case> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases").join(file);
+    Ok(case::load(&path, sets)?)
+}
+
+/// A built case ready to step.
+struct Sim {
+    state: State<2>,
+    ws: Workspace<2>,
+}
+
+impl Sim {
+    fn new(case: &Case) -> Result<Self> {
+        let (mut state, _) = case::build(case).map_err(anyhow::Error::msg)?;
+        let mut ws = Workspace::new(&state).map_err(anyhow::Error::msg)?;
+        step::reorder(&mut state, &mut ws)?;
+        let threshold = state.settings.free_surface_threshold;
+        crate::physics::free_surface::detect(&mut state.particles, &ws.neighbours.pairs, threshold, state.settings.dx);
+        Ok(Self { state, ws })
+    }
+    /// Steps until t reaches `t` exactly (the last step is shortened).
+    fn advance_to(&mut self, t: f64) -> Result<()> {
+        while self.state.time < t * (1.0 - 1e-12) {
+            let remaining = t - self.state.time;
+            step::step(&mut self.state, &mut self.ws, remaining)?;
+        }
+        Ok(())
+    }
+}
