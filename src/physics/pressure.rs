@@ -52,8 +52,36 @@ pub struct PpeStats {
     pub iterations: usize,
     pub relative_residual: f64,
     pub unknowns: usize,
-    /// True when no Dirichlet row existed and one pressure was pinned.
-    pub pinned: bool,
+    /// True when no Dirichlet row existed (closed or periodic flow; see
+    /// `regularise_pure_neumann`).
+    pub pure_neumann: bool,
+}
+
+/// Relative size of the diagonal shift that makes a pure Neumann PPE solvable.
+pub const NEUMANN_REGULARISATION: f64 = 1e-6;
+
+/// A PPE with no Dirichlet row is singular (constants are in its null space) and, with a
+/// non-symmetric operator, its source is not exactly compatible. Pinning one particle would
+/// put that incompatibility into a pressure spike there, which grows step after step. Instead
+/// the mean source of the Laplacian rows is removed and a tiny shift ε = 1e-6 × mean diagonal
+/// is added to their diagonals: the remaining incompatibility goes into the pressure level,
+/// which the difference-form gradient does not see.
+fn regularise_pure_neumann(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &mut [f64]) {
+    let diagonal = matrix.diagonal();
+    let fluid: Vec<usize> = (0..row_kind.len()).filter(|&r| row_kind[r] == RowKind::Fluid).collect();
+    if fluid.is_empty() {
+        return;
+    }
+    let mean_source = fluid.iter().map(|&r| rhs[r]).sum::<f64>() / fluid.len() as f64;
+    let mean_diagonal = fluid.iter().map(|&r| diagonal[r]).sum::<f64>() / fluid.len() as f64;
+    let shift = NEUMANN_REGULARISATION * mean_diagonal;
+    for &r in &fluid {
+        rhs[r] -= mean_source;
+        let (a, b) = (matrix.row_start[r] as usize, matrix.row_start[r + 1] as usize);
+        if let Some(k) = (a..b).find(|&k| matrix.col[k] as usize == r) {
+            matrix.val[k] += shift;
+        }
+    }
 }
 
 /// α = ½(1 − cos(π(∇·r − threshold)/band)) inside the band above the threshold, 1 beyond it.
@@ -214,14 +242,8 @@ impl<const D: usize> Ppe<D> {
             self.row_kind.push(kind);
         }
         let rows = self.particle_of_row.len();
-        let mut pinned = false;
-        if !self.row_kind.contains(&RowKind::Dirichlet) {
-            // Pure Neumann problem: fix the level by pinning the first fluid particle.
-            if let Some(r) = self.row_kind.iter().position(|&k| k == RowKind::Fluid) {
-                self.row_kind[r] = RowKind::Dirichlet;
-                pinned = true;
-            }
-        }
+        // With no Dirichlet row (closed or periodic flow) the pressure level is free.
+        let pure_neumann = !self.row_kind.contains(&RowKind::Dirichlet);
         let eta2 = s.eta2();
         let (threshold, band) = (s.settings.free_surface_threshold, s.settings.shifting_band);
         let row_of = &self.row_of;
@@ -344,23 +366,8 @@ impl<const D: usize> Ppe<D> {
                     }
                 });
         }
-        if pinned {
-            // Make the Neumann problem compatible before pinning: remove the mean source of
-            // the Laplacian rows (wall rows are extrapolations and keep their offsets).
-            let (sum, count) = self
-                .row_kind
-                .iter()
-                .zip(&self.rhs)
-                .filter(|(k, _)| **k == RowKind::Fluid)
-                .fold((0.0, 0usize), |(s, c), (_, v)| (s + v, c + 1));
-            let mean = if count > 0 { sum / count as f64 } else { 0.0 };
-            for (k, v) in self.row_kind.iter().zip(self.rhs.iter_mut()) {
-                match k {
-                    RowKind::Fluid => *v -= mean,
-                    RowKind::Dirichlet => *v = 0.0,
-                    RowKind::Wall => {}
-                }
-            }
+        if pure_neumann {
+            regularise_pure_neumann(&self.row_kind, &mut self.matrix, &mut self.rhs);
         }
 
         // Warm start from the previous pressure.
@@ -376,9 +383,15 @@ impl<const D: usize> Ppe<D> {
             s.settings.ppe_max_iterations,
         )?;
 
+        if pure_neumann {
+            // Report the level-free pressure with zero mean over the fluid.
+            let fluid: Vec<f64> = (0..rows).filter(|&r| self.row_kind[r] == RowKind::Fluid).map(|r| self.solution[r]).collect();
+            let mean = fluid.iter().sum::<f64>() / fluid.len().max(1) as f64;
+            self.solution.iter_mut().for_each(|x| *x -= mean);
+        }
         self.write_pressures(&mut s.particles);
         correct_velocity(&mut s.particles, pairs, l, u_star, dt);
-        Ok(PpeStats { iterations, relative_residual, unknowns: rows, pinned })
+        Ok(PpeStats { iterations, relative_residual, unknowns: rows, pure_neumann })
     }
 
     fn write_pressures(&self, p: &mut Particles<D>) {
