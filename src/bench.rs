@@ -25,7 +25,10 @@ pub struct BenchRow {
 pub fn dam_break(across: usize, time: f64) -> Result<BenchRow> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/dam_break.toml");
     let dx = 0.146 / across as f64;
-    let c = case::load(&path, &[format!("particles.dx={dx}"), format!("time.end={time}")])?;
+    let c = case::load(
+        &path,
+        &[format!("particles.dx={dx}"), format!("time.end={time}")],
+    )?;
     let (mut s, _) = case::build(&c).map_err(anyhow::Error::msg)?;
     let mut ws = Workspace::new(&s).map_err(anyhow::Error::msg)?;
     step::reorder(&mut s, &mut ws)?;

@@ -80,7 +80,10 @@ mod tests {
             i3 += 4.0 * PI * r * r * k3.w(r) * dr;
             i1 += 2.0 * k1.w(r) * dr;
         }
-        assert!((i3 - 1.0).abs() < 1e-4 && (i1 - 1.0).abs() < 1e-4, "{i3} {i1}");
+        assert!(
+            (i3 - 1.0).abs() < 1e-4 && (i1 - 1.0).abs() < 1e-4,
+            "{i3} {i1}"
+        );
     }
 
     #[test]

@@ -8,7 +8,11 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "isph", version, about = "Multi-phase incompressible SPH for landslide-generated tsunamis")]
+#[command(
+    name = "isph",
+    version,
+    about = "Multi-phase incompressible SPH for landslide-generated tsunamis"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -69,9 +73,17 @@ fn main() {
 
 fn real_main() -> Result<()> {
     match Cli::parse().command {
-        Command::Run { case, out, sets, force, quiet } => {
+        Command::Run {
+            case,
+            out,
+            sets,
+            force,
+            quiet,
+        } => {
             let c = case::load(&case, &sets)?;
-            let (state, report) = case::build(&c).map_err(anyhow::Error::msg).with_context(|| format!("building {}", case.display()))?;
+            let (state, report) = case::build(&c)
+                .map_err(anyhow::Error::msg)
+                .with_context(|| format!("building {}", case.display()))?;
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&c.name));
             eprintln!(
                 "isph: {} — {} fluid, {} wall, {} dummy particles; t_end = {} s; output in {}",
@@ -82,7 +94,11 @@ fn real_main() -> Result<()> {
                 c.time.end,
                 out.display()
             );
-            let opts = RunOptions { out: out.clone(), force, progress: !quiet && std::io::stderr().is_terminal() };
+            let opts = RunOptions {
+                out: out.clone(),
+                force,
+                progress: !quiet && std::io::stderr().is_terminal(),
+            };
             let s = run(&c, state, report, &opts)?;
             println!(
                 "done: {} steps to t = {:.4} s in {:.1} s ({:.2e} particle-steps/s), PPE {:.1} iterations/step (max {}), Δt {:.2e}–{:.2e} s, output {}",
@@ -102,15 +118,32 @@ fn real_main() -> Result<()> {
             let (state, report) = case::build(&c).map_err(anyhow::Error::msg)?;
             let estimate = isph::run::estimate(&c, &state);
             println!("case {} ({}): valid", c.name, case.display());
-            println!("  particles: {} fluid, {} wall, {} dummy ({} in all)", report.fluid, report.wall, report.dummy, state.particles.len());
+            println!(
+                "  particles: {} fluid, {} wall, {} dummy ({} in all)",
+                report.fluid,
+                report.wall,
+                report.dummy,
+                state.particles.len()
+            );
             if report.fluid_removed_near_walls > 0 || report.fluid_overlaps > 0 {
                 println!(
                     "  fluid lattice points dropped: {} within dx/2 of or behind a wall, {} claimed by two blocks",
                     report.fluid_removed_near_walls, report.fluid_overlaps
                 );
             }
-            println!("  dx = {} m, h = {} m, domain {:?} – {:?}, periodic {:?}", c.particles.dx, state.h(), state.domain.min.0, state.domain.max.0, state.domain.periodic);
-            println!("  initial time step {:.3e} s (limited by {})", estimate.initial_dt, estimate.initial_limit.name());
+            println!(
+                "  dx = {} m, h = {} m, domain {:?} – {:?}, periodic {:?}",
+                c.particles.dx,
+                state.h(),
+                state.domain.min.0,
+                state.domain.max.0,
+                state.domain.periodic
+            );
+            println!(
+                "  initial time step {:.3e} s (limited by {})",
+                estimate.initial_dt,
+                estimate.initial_limit.name()
+            );
             println!(
                 "  estimated work: about {:.0} steps (velocity scale {:.3} m/s), {:.2e} particle-steps",
                 estimate.steps, estimate.velocity_scale, estimate.particle_steps
@@ -118,10 +151,18 @@ fn real_main() -> Result<()> {
         }
         Command::Validate { name, out, fast } => {
             let out = out.unwrap_or_else(|| PathBuf::from("validation/results").join(&name));
-            let names: Vec<&str> = if name == "all" { isph::validate::NAMES.to_vec() } else { vec![name.as_str()] };
+            let names: Vec<&str> = if name == "all" {
+                isph::validate::NAMES.to_vec()
+            } else {
+                vec![name.as_str()]
+            };
             let mut failed = Vec::new();
             for n in names {
-                let dir = if name == "all" { out.join(n) } else { out.clone() };
+                let dir = if name == "all" {
+                    out.join(n)
+                } else {
+                    out.clone()
+                };
                 let report = isph::validate::run(n, &dir, fast)?;
                 println!("{}", report.render());
                 if !report.passed() {

@@ -185,7 +185,10 @@ impl<const D: usize> Neighbours<D> {
     ) -> Result<(), OutsideDomain> {
         let n = positions.len();
         if let Some(index) = positions.iter().position(|p| !self.domain.contains(p)) {
-            return Err(OutsideDomain { index, position: positions[index].0.to_vec() });
+            return Err(OutsideDomain {
+                index,
+                position: positions[index].0.to_vec(),
+            });
         }
         self.counting_sort(positions);
         self.build_pairs(positions, kinds, kernel);
@@ -198,8 +201,10 @@ impl<const D: usize> Neighbours<D> {
         let ncells = self.cell_count();
         self.cell_of.resize(n, 0);
         let this = &*self;
-        let ids: Vec<u32> =
-            positions.par_iter().map(|p| this.linear(&this.cell_coords(p)) as u32).collect();
+        let ids: Vec<u32> = positions
+            .par_iter()
+            .map(|p| this.linear(&this.cell_coords(p)) as u32)
+            .collect();
         self.cell_of = ids;
 
         let chunks = (rayon::current_num_threads() * CHUNKS_PER_THREAD).max(1);
@@ -232,16 +237,18 @@ impl<const D: usize> Neighbours<D> {
         self.sorted.resize(n, 0);
         let out = SyncPtr(self.sorted.as_mut_ptr());
         let out = &out;
-        self.cell_of.par_chunks(chunk_len).zip(hist.par_iter_mut()).enumerate().for_each(
-            |(chunk, (ids, offsets))| {
+        self.cell_of
+            .par_chunks(chunk_len)
+            .zip(hist.par_iter_mut())
+            .enumerate()
+            .for_each(|(chunk, (ids, offsets))| {
                 for (local, &id) in ids.iter().enumerate() {
                     let slot = offsets[id as usize];
                     offsets[id as usize] += 1;
                     // Safety: each slot is handed out once by the exclusive prefix above.
                     unsafe { out.write(slot as usize, (chunk * chunk_len + local) as u32) };
                 }
-            },
-        );
+            });
     }
 
     /// Calls `visit(j)` for every particle in the cells around `p` (each j once).
@@ -297,7 +304,9 @@ impl<const D: usize> Neighbours<D> {
                 let mut count = 0;
                 this.for_each_candidate(&positions[i], |j| {
                     if j != i
-                        && domain.displacement(&positions[i], &positions[j]).norm_squared()
+                        && domain
+                            .displacement(&positions[i], &positions[j])
+                            .norm_squared()
                             < support2
                     {
                         count += 1;
@@ -393,14 +402,21 @@ mod tests {
             p[1] += 0.02 * ((k * 104729) % 11) as f64 / 11.0;
         }
         for periodic in [[false, false], [true, false], [true, true]] {
-            let domain = Domain { min: Vector([0.0, 0.0]), max: Vector([2.0, 1.5]), periodic };
+            let domain = Domain {
+                min: Vector([0.0, 0.0]),
+                max: Vector([2.0, 1.5]),
+                periodic,
+            };
             let kinds = vec![Kind::Fluid; pos.len()];
             let mut nb = Neighbours::new(domain, kernel.support()).unwrap();
             nb.rebuild(&pos, &kinds, &kernel).unwrap();
             let reference = brute_force(&pos, &domain, kernel.support());
             for (i, expected) in reference.iter().enumerate() {
-                let mut got: Vec<usize> =
-                    nb.pairs.range(i).map(|s| nb.pairs.neighbour[s] as usize).collect();
+                let mut got: Vec<usize> = nb
+                    .pairs
+                    .range(i)
+                    .map(|s| nb.pairs.neighbour[s] as usize)
+                    .collect();
                 got.sort();
                 assert_eq!(&got, expected, "particle {i}, periodic {periodic:?}");
             }
@@ -416,10 +432,14 @@ mod tests {
         let dx = 1.0;
         let kernel = Quintic::<2>::new(1.3 * dx);
         let pos = lattice(21, 21, dx);
-        let domain =
-            Domain { min: Vector([0.0, 0.0]), max: Vector([21.0, 21.0]), periodic: [false; 2] };
+        let domain = Domain {
+            min: Vector([0.0, 0.0]),
+            max: Vector([21.0, 21.0]),
+            periodic: [false; 2],
+        };
         let mut nb = Neighbours::new(domain, kernel.support()).unwrap();
-        nb.rebuild(&pos, &vec![Kind::Fluid; pos.len()], &kernel).unwrap();
+        nb.rebuild(&pos, &vec![Kind::Fluid; pos.len()], &kernel)
+            .unwrap();
         let centre = 10 * 21 + 10;
         assert_eq!(nb.pairs.range(centre).len(), 44);
     }
@@ -427,11 +447,18 @@ mod tests {
     #[test]
     fn particle_outside_the_box_is_reported() {
         let kernel = Quintic::<2>::new(0.13);
-        let domain =
-            Domain { min: Vector([0.0, 0.0]), max: Vector([1.0, 1.0]), periodic: [false; 2] };
+        let domain = Domain {
+            min: Vector([0.0, 0.0]),
+            max: Vector([1.0, 1.0]),
+            periodic: [false; 2],
+        };
         let mut nb = Neighbours::new(domain, kernel.support()).unwrap();
         let err = nb
-            .rebuild(&[Vector([0.5, 0.5]), Vector([1.5, 0.5])], &[Kind::Fluid; 2], &kernel)
+            .rebuild(
+                &[Vector([0.5, 0.5]), Vector([1.5, 0.5])],
+                &[Kind::Fluid; 2],
+                &kernel,
+            )
             .unwrap_err();
         assert_eq!(err.index, 1);
     }

@@ -15,7 +15,13 @@ pub fn surface_elevation(s: &State<2>, x: f64) -> Option<f64> {
     let p = &s.particles;
     let dx = s.settings.dx;
     (0..p.len())
-        .filter(|&i| p.kind[i] == Kind::Fluid && s.domain.displacement(&p.position[i], &Vector([x, p.position[i][1]]))[0].abs() <= 0.5 * dx)
+        .filter(|&i| {
+            p.kind[i] == Kind::Fluid
+                && s.domain
+                    .displacement(&p.position[i], &Vector([x, p.position[i][1]]))[0]
+                    .abs()
+                    <= 0.5 * dx
+        })
         .map(|i| p.position[i][1] + 0.5 * dx)
         .reduce(f64::max)
 }
@@ -52,20 +58,41 @@ pub fn pressure_at(s: &State<2>, point: Vector<2>) -> Option<f64> {
 
 /// Velocity at a point, interpolated from fluid particles.
 pub fn velocity_at(s: &State<2>, point: Vector<2>) -> Option<Vector<2>> {
-    shepard(s, point, Vector::zero(), |k| k == Kind::Fluid, |i| s.particles.velocity[i])
+    shepard(
+        s,
+        point,
+        Vector::zero(),
+        |k| k == Kind::Fluid,
+        |i| s.particles.velocity[i],
+    )
 }
 
 /// Largest x of the fluid particles of one material.
 pub fn front(s: &State<2>, phase: u16) -> Option<f64> {
     let p = &s.particles;
-    (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid && p.phase[i] == phase).map(|i| p.position[i][0]).reduce(f64::max)
+    (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid && p.phase[i] == phase)
+        .map(|i| p.position[i][0])
+        .reduce(f64::max)
 }
 
 enum Probe {
-    Elevation { x: f64 },
-    Pressure { point: Vector<2> },
-    Front { phase: u16 },
-    Profile { start: Vector<2>, end: Vector<2>, points: usize, times: Vec<f64>, next: usize },
+    Elevation {
+        x: f64,
+    },
+    Pressure {
+        point: Vector<2>,
+    },
+    Front {
+        phase: u16,
+    },
+    Profile {
+        start: Vector<2>,
+        end: Vector<2>,
+        points: usize,
+        times: Vec<f64>,
+        next: usize,
+    },
 }
 
 struct Running {
@@ -85,22 +112,48 @@ impl Probes {
         for spec in specs {
             let path = dir.join(format!("{}.csv", spec.name()));
             let (probe, header): (Probe, &[&str]) = match spec {
-                ProbeSpec::Elevation { x, .. } => (Probe::Elevation { x: *x }, &["time_s", "elevation_m"]),
-                ProbeSpec::Pressure { point, .. } => (Probe::Pressure { point: Vector(*point) }, &["time_s", "pressure_pa"]),
+                ProbeSpec::Elevation { x, .. } => {
+                    (Probe::Elevation { x: *x }, &["time_s", "elevation_m"])
+                }
+                ProbeSpec::Pressure { point, .. } => (
+                    Probe::Pressure {
+                        point: Vector(*point),
+                    },
+                    &["time_s", "pressure_pa"],
+                ),
                 ProbeSpec::Front { material, .. } => {
-                    let phase = s.materials.iter().position(|m| &m.name == material).unwrap_or(0) as u16;
+                    let phase = s
+                        .materials
+                        .iter()
+                        .position(|m| &m.name == material)
+                        .unwrap_or(0) as u16;
                     (Probe::Front { phase }, &["time_s", "front_x_m"])
                 }
-                ProbeSpec::VelocityProfile { start, end, points, times, .. } => {
+                ProbeSpec::VelocityProfile {
+                    start,
+                    end,
+                    points,
+                    times,
+                    ..
+                } => {
                     let mut times = times.clone();
                     times.sort_by(f64::total_cmp);
                     (
-                        Probe::Profile { start: Vector(*start), end: Vector(*end), points: *points, times, next: 0 },
+                        Probe::Profile {
+                            start: Vector(*start),
+                            end: Vector(*end),
+                            points: *points,
+                            times,
+                            next: 0,
+                        },
                         &["time_s", "distance_m", "x_m", "y_m", "u_x_m_s", "u_y_m_s"],
                     )
                 }
             };
-            running.push(Running { probe, csv: CsvWriter::create(&path, header)? });
+            running.push(Running {
+                probe,
+                csv: CsvWriter::create(&path, header)?,
+            });
         }
         Ok(Self { running })
     }
@@ -122,7 +175,14 @@ impl Probes {
     /// Writes each velocity profile whose next requested time has been reached.
     pub fn sample_profiles(&mut self, s: &State<2>) -> io::Result<()> {
         for r in &mut self.running {
-            if let Probe::Profile { start, end, points, times, next } = &mut r.probe {
+            if let Probe::Profile {
+                start,
+                end,
+                points,
+                times,
+                next,
+            } = &mut r.probe
+            {
                 // A profile time counts as reached half a step early, so t = 0 is taken at t = 0.
                 while *next < times.len() && s.time >= times[*next] - 1e-12 {
                     let length = (*end - *start).norm();

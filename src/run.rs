@@ -3,8 +3,8 @@
 //! are appended whole.
 
 use crate::case::{BuildReport, Case};
-use crate::output::{PvdWriter, write_atomic, write_particles};
 use crate::neighbours::PairList;
+use crate::output::{PvdWriter, write_atomic, write_particles};
 use crate::particles::Kind;
 use crate::physics::free_surface;
 use crate::physics::timestep::Limit;
@@ -28,10 +28,15 @@ pub struct RunOptions {
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    #[error("output folder {0} exists and is not empty; pass --force to overwrite it or choose another --out")]
+    #[error(
+        "output folder {0} exists and is not empty; pass --force to overwrite it or choose another --out"
+    )]
     OutputExists(PathBuf),
     #[error("cannot write output in {path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("{0}")]
     Setup(String),
     #[error("the run stopped: {source} (last good frame and summary are in {out})")]
@@ -86,18 +91,33 @@ fn fluid_totals(s: &State<2>, pairs: &PairList<2>) -> (f64, f64) {
             continue;
         }
         mass += p.mass(i);
-        if !p.free_surface[i] && p.div_position[i] > s.settings.free_surface_threshold + s.settings.shifting_band {
-            let sum: f64 = pairs.range(i).map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k]).sum();
+        if !p.free_surface[i]
+            && p.div_position[i] > s.settings.free_surface_threshold + s.settings.shifting_band
+        {
+            let sum: f64 = pairs
+                .range(i)
+                .map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k])
+                .sum();
             fraction += sum + p.volume[i] * w0;
             count += 1;
         }
     }
-    (mass, if count > 0 { fraction / count as f64 } else { 1.0 })
+    (
+        mass,
+        if count > 0 {
+            fraction / count as f64
+        } else {
+            1.0
+        },
+    )
 }
 
 /// Prepares the output folder: refuses a non-empty one unless forced.
 fn prepare_output(opts: &RunOptions) -> Result<(), RunError> {
-    let io = |source| RunError::Io { path: opts.out.clone(), source };
+    let io = |source| RunError::Io {
+        path: opts.out.clone(),
+        source,
+    };
     if opts.out.exists() {
         let non_empty = std::fs::read_dir(&opts.out).map_err(io)?.next().is_some();
         if non_empty && !opts.force {
@@ -133,28 +153,52 @@ impl Frames {
 }
 
 /// Runs a built case to its end time, writing everything under `opts.out`.
-pub fn run(case: &Case, mut state: State<2>, report: BuildReport, opts: &RunOptions) -> Result<Summary, RunError> {
+pub fn run(
+    case: &Case,
+    mut state: State<2>,
+    report: BuildReport,
+    opts: &RunOptions,
+) -> Result<Summary, RunError> {
     prepare_output(opts)?;
     let out = opts.out.clone();
-    let io = |source| RunError::Io { path: out.clone(), source };
-    let resolved = serde_json::to_string_pretty(case).map_err(|e| RunError::Setup(e.to_string()))?;
+    let io = |source| RunError::Io {
+        path: out.clone(),
+        source,
+    };
+    let resolved =
+        serde_json::to_string_pretty(case).map_err(|e| RunError::Setup(e.to_string()))?;
     write_atomic(&out.join("case.json"), resolved.as_bytes()).map_err(io)?;
 
     let mut summary = Summary {
         case: case.name.clone(),
         particles: report,
         end_time_s: case.time.end,
-        time_step: TimeStepHistory { min_s: f64::INFINITY, ..Default::default() },
+        time_step: TimeStepHistory {
+            min_s: f64::INFINITY,
+            ..Default::default()
+        },
         ..Default::default()
     };
     write_summary(&out, &summary).map_err(io)?;
 
     let mut ws = Workspace::new(&state).map_err(RunError::Setup)?;
-    step::reorder(&mut state, &mut ws).map_err(|source| RunError::Step { source, out: out.clone() })?;
+    step::reorder(&mut state, &mut ws).map_err(|source| RunError::Step {
+        source,
+        out: out.clone(),
+    })?;
     let threshold = state.settings.free_surface_threshold;
-    free_surface::detect(&mut state.particles, &ws.neighbours.pairs, threshold, state.settings.dx);
+    free_surface::detect(
+        &mut state.particles,
+        &ws.neighbours.pairs,
+        threshold,
+        state.settings.dx,
+    );
     let mut probes = Probes::create(&case.probe, &state, &out.join("probes")).map_err(io)?;
-    let mut frames = Frames { pvd: PvdWriter::new(out.join("particles.pvd")), dir: out.join("particles"), count: 0 };
+    let mut frames = Frames {
+        pvd: PvdWriter::new(out.join("particles.pvd")),
+        dir: out.join("particles"),
+        count: 0,
+    };
     if case.output.frames {
         frames.write(&state, "frame").map_err(io)?;
     }
@@ -162,17 +206,25 @@ pub fn run(case: &Case, mut state: State<2>, report: BuildReport, opts: &RunOpti
     probes.sample_profiles(&state).map_err(io)?;
 
     let (mass0, volume0) = fluid_totals(&state, &ws.neighbours.pairs);
-    let progress = if opts.progress { ProgressBar::new(1000) } else { ProgressBar::hidden() };
+    let progress = if opts.progress {
+        ProgressBar::new(1000)
+    } else {
+        ProgressBar::hidden()
+    };
     progress.set_style(
-        ProgressStyle::with_template("{bar:30} {percent:>3}% t={msg} [{elapsed_precise}<{eta_precise}]")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{bar:30} {percent:>3}% t={msg} [{elapsed_precise}<{eta_precise}]",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let started = Instant::now();
     let mut next_frame = case.output.interval;
     let mut next_probe = case.output.probe_interval;
-    let (mut iterations_sum, mut ppe_seconds, mut neighbour_seconds, mut step_seconds) = (0usize, 0.0, 0.0, 0.0);
+    let (mut iterations_sum, mut ppe_seconds, mut neighbour_seconds, mut step_seconds) =
+        (0usize, 0.0, 0.0, 0.0);
     let end = case.time.end;
-    let mut limits: BTreeMap<&'static str, u64> = Limit::ALL.iter().map(|l| (l.name(), 0)).collect();
+    let mut limits: BTreeMap<&'static str, u64> =
+        Limit::ALL.iter().map(|l| (l.name(), 0)).collect();
 
     let result = loop {
         if state.time >= end * (1.0 - 1e-12) {
@@ -206,7 +258,20 @@ pub fn run(case: &Case, mut state: State<2>, report: BuildReport, opts: &RunOpti
             while next_frame <= state.time {
                 next_frame += case.output.interval;
             }
-            fill_summary(&mut summary, &state, &ws.neighbours.pairs, started, iterations_sum, ppe_seconds, neighbour_seconds, step_seconds, mass0, volume0, &limits, frames.count);
+            fill_summary(
+                &mut summary,
+                &state,
+                &ws.neighbours.pairs,
+                started,
+                iterations_sum,
+                ppe_seconds,
+                neighbour_seconds,
+                step_seconds,
+                mass0,
+                volume0,
+                &limits,
+                frames.count,
+            );
             write_summary(&out, &summary).map_err(io)?;
         }
         progress.set_position((1000.0 * state.time / end) as u64);
@@ -220,7 +285,20 @@ pub fn run(case: &Case, mut state: State<2>, report: BuildReport, opts: &RunOpti
         ));
     };
     progress.finish_and_clear();
-    fill_summary(&mut summary, &state, &ws.neighbours.pairs, started, iterations_sum, ppe_seconds, neighbour_seconds, step_seconds, mass0, volume0, &limits, frames.count);
+    fill_summary(
+        &mut summary,
+        &state,
+        &ws.neighbours.pairs,
+        started,
+        iterations_sum,
+        ppe_seconds,
+        neighbour_seconds,
+        step_seconds,
+        mass0,
+        volume0,
+        &limits,
+        frames.count,
+    );
     match result {
         Ok(()) => {
             summary.finished = true;
@@ -256,10 +334,22 @@ fn fill_summary(
     summary.simulated_time_s = s.time;
     summary.wall_time_s = started.elapsed().as_secs_f64();
     summary.time_per_step_s = step_seconds / steps;
-    summary.particle_steps_per_s = if step_seconds > 0.0 { s.particles.len() as f64 * steps / step_seconds } else { 0.0 };
+    summary.particle_steps_per_s = if step_seconds > 0.0 {
+        s.particles.len() as f64 * steps / step_seconds
+    } else {
+        0.0
+    };
     summary.ppe_iterations_mean = iterations_sum as f64 / steps;
-    summary.ppe_time_fraction = if step_seconds > 0.0 { ppe_seconds / step_seconds } else { 0.0 };
-    summary.neighbour_time_fraction = if step_seconds > 0.0 { neighbour_seconds / step_seconds } else { 0.0 };
+    summary.ppe_time_fraction = if step_seconds > 0.0 {
+        ppe_seconds / step_seconds
+    } else {
+        0.0
+    };
+    summary.neighbour_time_fraction = if step_seconds > 0.0 {
+        neighbour_seconds / step_seconds
+    } else {
+        0.0
+    };
     summary.time_step.mean_s = s.time / steps;
     summary.time_step.limited_by = limits.clone();
     let (mass, volume) = fluid_totals(s, pairs);
@@ -293,9 +383,16 @@ pub fn estimate(case: &Case, s: &State<2>) -> Estimate {
     let (initial_dt, initial_limit) = crate::physics::timestep::choose(s);
     let p = &s.particles;
     let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
-    let (lo, hi) = fluid.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| (lo.min(p.position[i][1]), hi.max(p.position[i][1])));
+    let (lo, hi) = fluid
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
+            (lo.min(p.position[i][1]), hi.max(p.position[i][1]))
+        });
     let fall = (2.0 * s.gravity.norm() * (hi - lo).max(0.0)).sqrt();
-    let speed = fluid.iter().map(|&i| p.velocity[i].norm()).fold(0.0, f64::max);
+    let speed = fluid
+        .iter()
+        .map(|&i| p.velocity[i].norm())
+        .fold(0.0, f64::max);
     let velocity_scale = fall.max(speed);
     let st = &s.settings;
     let mut dt = initial_dt;
@@ -303,5 +400,11 @@ pub fn estimate(case: &Case, s: &State<2>) -> Estimate {
         dt = dt.min(st.cfl * s.h() / velocity_scale);
     }
     let steps = (case.time.end / dt).ceil();
-    Estimate { initial_dt, initial_limit, velocity_scale, steps, particle_steps: steps * p.len() as f64 }
+    Estimate {
+        initial_dt,
+        initial_limit,
+        velocity_scale,
+        steps,
+        particle_steps: steps * p.len() as f64,
+    }
 }

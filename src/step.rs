@@ -61,13 +61,35 @@ pub struct StageSeconds {
 #[derive(Debug, thiserror::Error)]
 pub enum StepError {
     #[error("step {step} at t = {time:.6} s: {source}")]
-    OutsideDomain { step: u64, time: f64, source: OutsideDomain },
+    OutsideDomain {
+        step: u64,
+        time: f64,
+        source: OutsideDomain,
+    },
     #[error("step {step} at t = {time:.6} s: pressure Poisson equation failed: {source}")]
-    Pressure { step: u64, time: f64, source: SolveError },
-    #[error("step {step} at t = {time:.6} s: time step {dt:.3e} s fell below the floor {floor:.3e} s (limited by {limit:?})")]
-    TimeStepCollapse { step: u64, time: f64, dt: f64, floor: f64, limit: Limit },
+    Pressure {
+        step: u64,
+        time: f64,
+        source: SolveError,
+    },
+    #[error(
+        "step {step} at t = {time:.6} s: time step {dt:.3e} s fell below the floor {floor:.3e} s (limited by {limit:?})"
+    )]
+    TimeStepCollapse {
+        step: u64,
+        time: f64,
+        dt: f64,
+        floor: f64,
+        limit: Limit,
+    },
     #[error("step {step} at t = {time:.6} s: non-finite {field} at particle {index} (id {id})")]
-    NonFinite { step: u64, time: f64, field: &'static str, index: usize, id: u32 },
+    NonFinite {
+        step: u64,
+        time: f64,
+        field: &'static str,
+        index: usize,
+        id: u32,
+    },
 }
 
 /// Stores particles in cell order, so that neighbours are close in memory.
@@ -75,27 +97,49 @@ pub fn reorder<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>) -> Resul
     let p = &mut s.particles;
     ws.neighbours
         .rebuild(&p.position, &p.kind, &s.kernel)
-        .map_err(|source| StepError::OutsideDomain { step: s.step, time: s.time, source })?;
+        .map_err(|source| StepError::OutsideDomain {
+            step: s.step,
+            time: s.time,
+            source,
+        })?;
     let order = ws.neighbours.cell_order().to_vec();
     p.permute(&order);
     // The pair list refers to the old order.
     ws.neighbours
         .rebuild(&p.position, &p.kind, &s.kernel)
-        .map_err(|source| StepError::OutsideDomain { step: s.step, time: s.time, source })?;
+        .map_err(|source| StepError::OutsideDomain {
+            step: s.step,
+            time: s.time,
+            source,
+        })?;
     Ok(())
 }
 
 /// Advances the state by one step of at most `max_dt` (used to land on the end time).
-pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>, max_dt: f64) -> Result<StepStats, StepError> {
+pub fn step<const D: usize>(
+    s: &mut State<D>,
+    ws: &mut Workspace<D>,
+    max_dt: f64,
+) -> Result<StepStats, StepError> {
     let started = Instant::now();
     let (step_no, time) = (s.step, s.time);
-    let outside = |source| StepError::OutsideDomain { step: step_no, time, source };
+    let outside = |source| StepError::OutsideDomain {
+        step: step_no,
+        time,
+        source,
+    };
     if s.settings.reorder_interval > 0 && s.step % s.settings.reorder_interval as u64 == 0 {
         reorder(s, ws)?;
     }
     let (mut dt, limit) = timestep::choose(s);
     if dt < s.settings.dt_min {
-        return Err(StepError::TimeStepCollapse { step: step_no, time, dt, floor: s.settings.dt_min, limit });
+        return Err(StepError::TimeStepCollapse {
+            step: step_no,
+            time,
+            dt,
+            floor: s.settings.dt_min,
+            limit,
+        });
     }
     dt = dt.min(max_dt);
     walls::impose_velocity(s);
@@ -109,9 +153,16 @@ pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>, max_dt: f64
     // Kernel sums at r*: neighbours, free surface, gradient correction.
     let p = &mut s.particles;
     let t0 = Instant::now();
-    ws.neighbours.rebuild(&p.position, &p.kind, &s.kernel).map_err(outside)?;
+    ws.neighbours
+        .rebuild(&p.position, &p.kind, &s.kernel)
+        .map_err(outside)?;
     let mut neighbour_seconds = t0.elapsed().as_secs_f64();
-    free_surface::detect(p, &ws.neighbours.pairs, s.settings.free_surface_threshold, s.settings.dx);
+    free_surface::detect(
+        p,
+        &ws.neighbours.pairs,
+        s.settings.free_surface_threshold,
+        s.settings.dx,
+    );
     gradient::correction_matrices(p, &ws.neighbours.pairs, &mut ws.correction);
 
     // Intermediate velocity (eq. 6), then projection (eqs. 7–9).
@@ -119,21 +170,39 @@ pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>, max_dt: f64
     let t0 = Instant::now();
     let ppe = ws
         .ppe
-        .project(s, &ws.neighbours.pairs, &ws.correction, &ws.velocity_star, dt)
-        .map_err(|source| StepError::Pressure { step: step_no, time, source })?;
+        .project(
+            s,
+            &ws.neighbours.pairs,
+            &ws.correction,
+            &ws.velocity_star,
+            dt,
+        )
+        .map_err(|source| StepError::Pressure {
+            step: step_no,
+            time,
+            source,
+        })?;
     let ppe_seconds = t0.elapsed().as_secs_f64();
 
     walls::block_penetrating_velocities(s, &ws.neighbours.pairs);
 
     // Centred position update (eq. 10).
-    advect::centred(&mut s.particles, &s.domain, &ws.position_old, &ws.velocity_old, dt);
+    advect::centred(
+        &mut s.particles,
+        &s.domain,
+        &ws.position_old,
+        &ws.velocity_old,
+        dt,
+    );
 
     // Compound shifting (eq. 11) at rⁿ⁺¹ with a Taylor correction of the velocity.
     let mut max_shift_dx = 0.0;
     if s.settings.shifting_enabled {
         let p = &mut s.particles;
         let t0 = Instant::now();
-        ws.neighbours.rebuild(&p.position, &p.kind, &s.kernel).map_err(outside)?;
+        ws.neighbours
+            .rebuild(&p.position, &p.kind, &s.kernel)
+            .map_err(outside)?;
         neighbour_seconds += t0.elapsed().as_secs_f64();
         let pairs = &ws.neighbours.pairs;
         let mut div = std::mem::take(&mut p.div_position);
@@ -142,7 +211,13 @@ pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>, max_dt: f64
         gradient::correction_matrices(p, pairs, &mut ws.correction);
         let p = &s.particles;
         let velocity_seen = |i: usize, j: usize| walls::velocity_seen_by(s, i, j);
-        gradient::vector_gradient(p, pairs, &ws.correction, velocity_seen, &mut ws.velocity_gradient);
+        gradient::vector_gradient(
+            p,
+            pairs,
+            &ws.correction,
+            velocity_seen,
+            &mut ws.velocity_gradient,
+        );
         max_shift_dx = shifting::apply(s, pairs, &ws.velocity_gradient, dt).max_shift_dx;
     }
 
@@ -155,7 +230,11 @@ pub fn step<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>, max_dt: f64
         ppe,
         max_shift_dx,
         pairs: ws.neighbours.pairs.pair_count(),
-        seconds: StageSeconds { total: started.elapsed().as_secs_f64(), neighbours: neighbour_seconds, pressure: ppe_seconds },
+        seconds: StageSeconds {
+            total: started.elapsed().as_secs_f64(),
+            neighbours: neighbour_seconds,
+            pressure: ppe_seconds,
+        },
     })
 }
 
@@ -174,7 +253,13 @@ fn check_finite<const D: usize>(s: &State<D>) -> Result<(), StepError> {
         } else {
             continue;
         };
-        return Err(StepError::NonFinite { step: s.step, time: s.time, field, index: i, id: p.id[i] });
+        return Err(StepError::NonFinite {
+            step: s.step,
+            time: s.time,
+            field,
+            index: i,
+            id: p.id[i],
+        });
     }
     Ok(())
 }

@@ -46,7 +46,9 @@ impl<const D: usize> Vector<D> {
         if n > 1e-300 { *self / n } else { Self::zero() }
     }
     pub fn outer(&self, o: &Self) -> Matrix<D> {
-        Matrix(std::array::from_fn(|r| std::array::from_fn(|c| self.0[r] * o.0[c])))
+        Matrix(std::array::from_fn(|r| {
+            std::array::from_fn(|c| self.0[r] * o.0[c])
+        }))
     }
     pub fn is_finite(&self) -> bool {
         self.0.iter().all(|v| v.is_finite())
@@ -124,7 +126,9 @@ impl<const D: usize> Matrix<D> {
         Matrix([[0.0; D]; D])
     }
     pub fn identity() -> Self {
-        Matrix(std::array::from_fn(|r| std::array::from_fn(|c| if r == c { 1.0 } else { 0.0 })))
+        Matrix(std::array::from_fn(|r| {
+            std::array::from_fn(|c| if r == c { 1.0 } else { 0.0 })
+        }))
     }
     pub fn mul_vec(&self, v: &Vector<D>) -> Vector<D> {
         Vector(std::array::from_fn(|r| {
@@ -136,13 +140,19 @@ impl<const D: usize> Matrix<D> {
         }))
     }
     pub fn scale(&self, s: f64) -> Self {
-        Matrix(std::array::from_fn(|r| std::array::from_fn(|c| self.0[r][c] * s)))
+        Matrix(std::array::from_fn(|r| {
+            std::array::from_fn(|c| self.0[r][c] * s)
+        }))
     }
     pub fn add(&self, o: &Self) -> Self {
-        Matrix(std::array::from_fn(|r| std::array::from_fn(|c| self.0[r][c] + o.0[r][c])))
+        Matrix(std::array::from_fn(|r| {
+            std::array::from_fn(|c| self.0[r][c] + o.0[r][c])
+        }))
     }
     pub fn transpose(&self) -> Self {
-        Matrix(std::array::from_fn(|r| std::array::from_fn(|c| self.0[c][r])))
+        Matrix(std::array::from_fn(|r| {
+            std::array::from_fn(|c| self.0[c][r])
+        }))
     }
     pub fn determinant(&self) -> f64 {
         let m = &self.0;

@@ -1,5 +1,6 @@
 //! Reads our .vtu back with VTK itself (Python `vtk`), since a hand-rolled decoder would only
-//! confirm our own reading of the format. Set `ISPH_SKIP_VTK=1` where VTK cannot be installed.
+//! confirm our own reading of the format. `.ci/run` installs VTK and CI (CI=true) requires it;
+//! elsewhere a machine without it skips these tests with a note (`pip install vtk` to run them).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -28,13 +29,14 @@ fn vtk_available() -> bool {
     if ok {
         return true;
     }
-    if std::env::var("ISPH_SKIP_VTK").as_deref() == Ok("1") {
-        eprintln!("note: python3 `vtk` not available; ISPH_SKIP_VTK=1, skipping VTK read-back");
+    if std::env::var("CI").is_err() {
+        eprintln!(
+            "note: python3 `vtk` is not installed, so the VTK read-back is skipped (pip install vtk)"
+        );
         return false;
     }
     panic!(
-        "`python3 -c \"import vtk\"` failed: run `pip install vtk` \
-         (or set ISPH_SKIP_VTK=1 to skip this test)"
+        "`python3 -c \"import vtk\"` failed under CI: .ci/run must install it (pip install vtk)"
     );
 }
 

@@ -27,7 +27,10 @@ fn velocity_at(field: &Option<VelocityField>, p: Vector<2>) -> Vector<2> {
     match field {
         None => Vector::zero(),
         Some(VelocityField::Uniform { value }) => Vector(*value),
-        Some(VelocityField::TaylorGreen { amplitude, wavelength }) => {
+        Some(VelocityField::TaylorGreen {
+            amplitude,
+            wavelength,
+        }) => {
             let k = 2.0 * PI / wavelength;
             Vector([
                 -amplitude * (k * p[0]).cos() * (k * p[1]).sin(),
@@ -40,23 +43,39 @@ fn velocity_at(field: &Option<VelocityField>, p: Vector<2>) -> Vector<2> {
 pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
     let dx = case.particles.dx;
     let volume = dx * dx;
-    let material_index: HashMap<&str, u16> =
-        case.materials.keys().enumerate().map(|(k, name)| (name.as_str(), k as u16)).collect();
+    let material_index: HashMap<&str, u16> = case
+        .materials
+        .keys()
+        .enumerate()
+        .map(|(k, name)| (name.as_str(), k as u16))
+        .collect();
     let materials: Vec<Material> = case
         .materials
         .iter()
-        .map(|(name, m)| Material { name: name.clone(), density: m.density, viscosity_pa_s: m.viscosity })
+        .map(|(name, m)| Material {
+            name: name.clone(),
+            density: m.density,
+            viscosity_pa_s: m.viscosity,
+        })
         .collect();
     let mut report = BuildReport::default();
     let mut particles = Particles::<2>::default();
 
     // Walls first: fluid is then cleared from them.
-    let polylines: Vec<Polyline> = case.wall.iter().map(|w| Polyline::new(&w.points, w.fluid_side)).collect();
+    let polylines: Vec<Polyline> = case
+        .wall
+        .iter()
+        .map(|w| Polyline::new(&w.points, w.fluid_side))
+        .collect();
     let wall_material = material_index[case.fluid[0].material.as_str()];
     let wall_density = materials[wall_material as usize].density;
     let mut walls = Vec::new();
     for (body, (spec, line)) in case.wall.iter().zip(&polylines).enumerate() {
-        walls.push(WallBody { name: spec.name.clone(), condition: spec.condition, velocity: Vector(spec.velocity) });
+        walls.push(WallBody {
+            name: spec.name.clone(),
+            condition: spec.condition,
+            velocity: Vector(spec.velocity),
+        });
         for (position, layer, foot, normal) in line.wall_points(dx, spec.layers) {
             particles.push(NewParticle {
                 kind: if layer == 0 { Kind::Wall } else { Kind::Dummy },
@@ -109,29 +128,46 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
     report.wall = particles.count(Kind::Wall);
     report.dummy = particles.count(Kind::Dummy);
     if report.fluid == 0 {
-        return Err("the case has no fluid particles after clearing walls (is the fluid inside the walls?)".into());
+        return Err(
+            "the case has no fluid particles after clearing walls (is the fluid inside the walls?)"
+                .into(),
+        );
     }
 
     let h = case.particles.smoothing_ratio * dx;
     let kernel = Quintic::<2>::new(h);
     let domain = match &case.domain {
-        Some(d) => Domain { min: Vector(d.min), max: Vector(d.max), periodic: d.periodic },
+        Some(d) => Domain {
+            min: Vector(d.min),
+            max: Vector(d.max),
+            periodic: d.periodic,
+        },
         None => {
             let (lo, hi) = geometry::bounds_of(particles.position.iter().copied());
             let margin = (hi - lo) * 0.25 + Vector::splat(2.0 * kernel.support());
-            Domain { min: lo - margin, max: hi + margin, periodic: [false; 2] }
+            Domain {
+                min: lo - margin,
+                max: hi + margin,
+                periodic: [false; 2],
+            }
         }
     };
     for (i, x) in particles.position.iter_mut().enumerate() {
         domain.wrap(x);
         if !domain.contains(x) {
-            return Err(format!("particle {i} ({:?}) at {:?} lies outside the domain {:?}–{:?}", particles.kind[i], x.0, domain.min.0, domain.max.0));
+            return Err(format!(
+                "particle {i} ({:?}) at {:?} lies outside the domain {:?}–{:?}",
+                particles.kind[i], x.0, domain.min.0, domain.max.0
+            ));
         }
     }
     for (k, periodic) in domain.periodic.iter().enumerate() {
         let cells = domain.length()[k] / dx;
         if *periodic && (cells - cells.round()).abs() > 1e-6 {
-            return Err(format!("domain length along periodic axis {k} ({}) is not a whole number of dx ({dx})", domain.length()[k]));
+            return Err(format!(
+                "domain length along periodic axis {k} ({}) is not a whole number of dx ({dx})",
+                domain.length()[k]
+            ));
         }
     }
 
@@ -190,7 +226,11 @@ fn assign_owners(p: &mut Particles<2>, dx: f64) {
         while best.1 == d && reach < 64 {
             for i in a - reach..=a + reach {
                 for j in b - reach..=b + reach {
-                    for &w in grid.get(&(p.wall_body[d], i, j)).map(|v| v.as_slice()).unwrap_or(&[]) {
+                    for &w in grid
+                        .get(&(p.wall_body[d], i, j))
+                        .map(|v| v.as_slice())
+                        .unwrap_or(&[])
+                    {
                         let dist = (p.position[w] - p.position[d]).norm();
                         if dist < best.0 {
                             best = (dist, w);

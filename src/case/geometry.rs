@@ -17,7 +17,9 @@ fn cross(a: V2, b: V2) -> f64 {
 /// Whether a point lies in a shape.
 pub fn contains(shape: &Shape, p: V2) -> bool {
     match shape {
-        Shape::Rectangle { min, max } => p[0] >= min[0] && p[0] <= max[0] && p[1] >= min[1] && p[1] <= max[1],
+        Shape::Rectangle { min, max } => {
+            p[0] >= min[0] && p[0] <= max[0] && p[1] >= min[1] && p[1] <= max[1]
+        }
         Shape::Polygon { vertices } => {
             // Even–odd rule.
             let mut inside = false;
@@ -33,7 +35,11 @@ pub fn contains(shape: &Shape, p: V2) -> bool {
             }
             inside
         }
-        Shape::CircularSegment { start, end, thickness } => {
+        Shape::CircularSegment {
+            start,
+            end,
+            thickness,
+        } => {
             let (a, b) = (v(*start), v(*end));
             let chord = b - a;
             let c = chord.norm();
@@ -53,7 +59,11 @@ pub fn bounds(shape: &Shape) -> (V2, V2) {
     match shape {
         Shape::Rectangle { min, max } => (v(*min), v(*max)),
         Shape::Polygon { vertices } => bounds_of(vertices.iter().map(|p| v(*p))),
-        Shape::CircularSegment { start, end, thickness } => {
+        Shape::CircularSegment {
+            start,
+            end,
+            thickness,
+        } => {
             let (a, b) = (v(*start), v(*end));
             let t = (b - a).normalized_or_zero();
             let left = Vector([-t[1], t[0]]);
@@ -78,8 +88,14 @@ pub fn bounds_of(points: impl Iterator<Item = V2>) -> (V2, V2) {
 /// Lattice points (i + ½) dx inside a shape.
 pub fn fill(shape: &Shape, dx: f64) -> Vec<(i64, i64, V2)> {
     let (lo, hi) = bounds(shape);
-    let (i0, i1) = ((lo[0] / dx - 0.5).floor() as i64, (hi[0] / dx - 0.5).ceil() as i64);
-    let (j0, j1) = ((lo[1] / dx - 0.5).floor() as i64, (hi[1] / dx - 0.5).ceil() as i64);
+    let (i0, i1) = (
+        (lo[0] / dx - 0.5).floor() as i64,
+        (hi[0] / dx - 0.5).ceil() as i64,
+    );
+    let (j0, j1) = (
+        (lo[1] / dx - 0.5).floor() as i64,
+        (hi[1] / dx - 0.5).ceil() as i64,
+    );
     let mut out = Vec::new();
     for j in j0..=j1 {
         for i in i0..=i1 {
@@ -133,15 +149,16 @@ impl Polyline {
         let ab = b - a;
         let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
         let foot = a + ab * t;
-        (
-            (p - foot).norm(),
-            foot,
-            t > 0.0 && t < 1.0,
-        )
+        ((p - foot).norm(), foot, t > 0.0 && t < 1.0)
     }
 
     pub fn nearest(&self, p: V2) -> Nearest {
-        let mut best = Nearest { distance: f64::INFINITY, foot: p, normal: Vector::zero(), fluid_side: false };
+        let mut best = Nearest {
+            distance: f64::INFINITY,
+            foot: p,
+            normal: Vector::zero(),
+            fluid_side: false,
+        };
         for k in 0..self.normals.len() {
             let (d, foot, interior) = self.segment_distance(k, p);
             if d < best.distance - 1e-12 {
@@ -151,14 +168,23 @@ impl Polyline {
                     // At an end point, the normal is the direction from the vertex when the
                     // point is off the segment's side, else the segment normal.
                     let radial = (p - foot).normalized_or_zero();
-                    if radial == Vector::zero() { self.normals[k] } else { radial * radial.dot(&self.normals[k]).signum() }
+                    if radial == Vector::zero() {
+                        self.normals[k]
+                    } else {
+                        radial * radial.dot(&self.normals[k]).signum()
+                    }
                 };
                 let fluid_side = (p - foot).dot(&self.normals[k]) >= 0.0 || {
                     // Near a vertex, use the mean normal of the segments meeting there.
                     let vertex_normal = self.vertex_normal(foot);
                     (p - foot).dot(&vertex_normal) >= 0.0
                 };
-                best = Nearest { distance: d, foot, normal, fluid_side };
+                best = Nearest {
+                    distance: d,
+                    foot,
+                    normal,
+                    fluid_side,
+                };
             }
         }
         best
@@ -218,7 +244,12 @@ impl Polyline {
         }
         // Keep each candidate only where its feature is nearest (clips overlapping layers).
         let mut kept: Vec<(V2, usize, V2, V2)> = Vec::new();
-        let cell = |p: V2| ((p[0] / (0.5 * dx)).floor() as i64, (p[1] / (0.5 * dx)).floor() as i64);
+        let cell = |p: V2| {
+            (
+                (p[0] / (0.5 * dx)).floor() as i64,
+                (p[1] / (0.5 * dx)).floor() as i64,
+            )
+        };
         let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
         for c in candidates {
             let own = (c.0 - c.2).norm();
@@ -248,22 +279,34 @@ mod tests {
 
     #[test]
     fn shapes_contain_their_points() {
-        let poly = Shape::Polygon { vertices: vec![[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]] };
+        let poly = Shape::Polygon {
+            vertices: vec![[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]],
+        };
         assert!(contains(&poly, Vector([0.5, 0.5])));
         assert!(!contains(&poly, Vector([1.5, 1.5])));
-        let seg = Shape::CircularSegment { start: [0.0, 0.0], end: [4.0, 0.0], thickness: 1.0 };
+        let seg = Shape::CircularSegment {
+            start: [0.0, 0.0],
+            end: [4.0, 0.0],
+            thickness: 1.0,
+        };
         assert!(contains(&seg, Vector([2.0, 0.9])));
         assert!(!contains(&seg, Vector([2.0, 1.1])));
         assert!(!contains(&seg, Vector([2.0, -0.1])));
         assert!(!contains(&seg, Vector([0.1, 0.9])));
-        let rect = Shape::Rectangle { min: [0.0, 0.0], max: [1.0, 2.0] };
+        let rect = Shape::Rectangle {
+            min: [0.0, 0.0],
+            max: [1.0, 2.0],
+        };
         assert_eq!(fill(&rect, 0.1).len(), 200);
     }
 
     #[test]
     fn tank_corner_is_filled_without_duplicates() {
         let dx = 0.1;
-        let tank = Polyline::new(&[[0.0, 1.0], [0.0, 0.0], [2.0, 0.0], [2.0, 1.0]], Side::Left);
+        let tank = Polyline::new(
+            &[[0.0, 1.0], [0.0, 0.0], [2.0, 0.0], [2.0, 1.0]],
+            Side::Left,
+        );
         let pts = tank.wall_points(dx, 4);
         // Every point behind the wall within the support of a fluid particle near the corner.
         for (i, a) in pts.iter().enumerate() {
@@ -272,7 +315,10 @@ mod tests {
             }
         }
         // The corner region has particles at all four depths.
-        let corner: Vec<_> = pts.iter().filter(|p| p.0[0] < 0.0 && p.0[1] < 0.0).collect();
+        let corner: Vec<_> = pts
+            .iter()
+            .filter(|p| p.0[0] < 0.0 && p.0[1] < 0.0)
+            .collect();
         assert!(corner.len() >= 10, "{} corner points", corner.len());
         // Normals point into the fluid (inside the tank).
         for p in &pts {

@@ -10,7 +10,11 @@ pub enum OverrideError {
     #[error("--set '{set}': '{segment}' is not a table or array in the case")]
     NotContainer { set: String, segment: String },
     #[error("--set '{set}': index {index} is out of range (the array has {len} entries)")]
-    Index { set: String, index: usize, len: usize },
+    Index {
+        set: String,
+        index: usize,
+        len: usize,
+    },
 }
 
 /// Parses the right-hand side as a TOML value (number, bool, array, inline table, quoted
@@ -18,7 +22,9 @@ pub enum OverrideError {
 fn parse_value(text: &str) -> Value {
     let doc = format!("v = {text}");
     match doc.parse::<toml::Table>() {
-        Ok(mut t) => t.remove("v").unwrap_or_else(|| Value::String(text.to_string())),
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| Value::String(text.to_string())),
         Err(_) => Value::String(text.to_string()),
     }
 }
@@ -26,7 +32,9 @@ fn parse_value(text: &str) -> Value {
 /// Applies one `path=value` to `root`. Missing table keys are created (the case reader then
 /// rejects any that are not part of the format); array entries are addressed by index.
 pub fn apply(root: &mut Value, set: &str) -> Result<(), OverrideError> {
-    let (path, value) = set.split_once('=').ok_or_else(|| OverrideError::Syntax(set.to_string()))?;
+    let (path, value) = set
+        .split_once('=')
+        .ok_or_else(|| OverrideError::Syntax(set.to_string()))?;
     let path = path.trim();
     if path.is_empty() {
         return Err(OverrideError::Syntax(set.to_string()));
@@ -41,7 +49,8 @@ pub fn apply(root: &mut Value, set: &str) -> Result<(), OverrideError> {
                     t.insert(segment.to_string(), parse_value(value.trim()));
                     return Ok(());
                 }
-                t.entry(segment.to_string()).or_insert_with(|| Value::Table(toml::Table::new()))
+                t.entry(segment.to_string())
+                    .or_insert_with(|| Value::Table(toml::Table::new()))
             }
             Value::Array(a) => {
                 let index: usize = segment.parse().map_err(|_| OverrideError::NotContainer {
@@ -49,14 +58,23 @@ pub fn apply(root: &mut Value, set: &str) -> Result<(), OverrideError> {
                     segment: segment.to_string(),
                 })?;
                 let len = a.len();
-                let slot = a.get_mut(index).ok_or(OverrideError::Index { set: set.to_string(), index, len })?;
+                let slot = a.get_mut(index).ok_or(OverrideError::Index {
+                    set: set.to_string(),
+                    index,
+                    len,
+                })?;
                 if last {
                     *slot = parse_value(value.trim());
                     return Ok(());
                 }
                 slot
             }
-            _ => return Err(OverrideError::NotContainer { set: set.to_string(), segment: segment.to_string() }),
+            _ => {
+                return Err(OverrideError::NotContainer {
+                    set: set.to_string(),
+                    segment: segment.to_string(),
+                });
+            }
         };
     }
     Ok(())
@@ -68,7 +86,10 @@ mod tests {
 
     #[test]
     fn sets_nested_values_and_array_entries() {
-        let mut v: Value = "[time]\nend = 1.0\n[[probe]]\nname = 'a'\nx = 1.0\n".parse::<toml::Table>().unwrap().into();
+        let mut v: Value = "[time]\nend = 1.0\n[[probe]]\nname = 'a'\nx = 1.0\n"
+            .parse::<toml::Table>()
+            .unwrap()
+            .into();
         apply(&mut v, "time.end=0.5").unwrap();
         apply(&mut v, "probe.0.x = 2").unwrap();
         apply(&mut v, "probe.0.name=gauge").unwrap();
@@ -77,8 +98,17 @@ mod tests {
         assert_eq!(v["probe"][0]["x"].as_integer(), Some(2));
         assert_eq!(v["probe"][0]["name"].as_str(), Some("gauge"));
         assert_eq!(v["physics"]["gravity"][1].as_float(), Some(-1.0));
-        assert!(matches!(apply(&mut v, "probe.3.x=1"), Err(OverrideError::Index { .. })));
-        assert!(matches!(apply(&mut v, "time.end.x=1"), Err(OverrideError::NotContainer { .. })));
-        assert!(matches!(apply(&mut v, "novalue"), Err(OverrideError::Syntax(_))));
+        assert!(matches!(
+            apply(&mut v, "probe.3.x=1"),
+            Err(OverrideError::Index { .. })
+        ));
+        assert!(matches!(
+            apply(&mut v, "time.end.x=1"),
+            Err(OverrideError::NotContainer { .. })
+        ));
+        assert!(matches!(
+            apply(&mut v, "novalue"),
+            Err(OverrideError::Syntax(_))
+        ));
     }
 }

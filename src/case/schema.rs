@@ -77,7 +77,9 @@ pub struct PhysicsSettings {
 
 impl Default for PhysicsSettings {
     fn default() -> Self {
-        Self { gravity: defaults::gravity() }
+        Self {
+            gravity: defaults::gravity(),
+        }
     }
 }
 
@@ -102,7 +104,10 @@ pub struct SolverSettings {
 
 impl Default for SolverSettings {
     fn default() -> Self {
-        Self { tolerance: defaults::tolerance(), max_iterations: defaults::max_iterations() }
+        Self {
+            tolerance: defaults::tolerance(),
+            max_iterations: defaults::max_iterations(),
+        }
     }
 }
 
@@ -154,7 +159,9 @@ pub struct FreeSurfaceSettings {
 
 impl Default for FreeSurfaceSettings {
     fn default() -> Self {
-        Self { threshold: defaults::fs_threshold() }
+        Self {
+            threshold: defaults::fs_threshold(),
+        }
     }
 }
 
@@ -176,7 +183,11 @@ pub enum Shape {
     Polygon { vertices: Vec<[f64; 2]> },
     /// Circular segment: the region between the chord `start`→`end` and a circular arc bulging
     /// `thickness` to the left of the chord (the landslide on its slope).
-    CircularSegment { start: [f64; 2], end: [f64; 2], thickness: f64 },
+    CircularSegment {
+        start: [f64; 2],
+        end: [f64; 2],
+        thickness: f64,
+    },
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -227,20 +238,41 @@ impl FluidBlock {
             ShapeKind::Polygon => &["vertices"],
             ShapeKind::CircularSegment => &["start", "end", "thickness"],
         };
-        let missing: Vec<&str> = needed.iter().copied().filter(|k| !present.iter().any(|(n, p)| n == k && *p)).collect();
-        let extra: Vec<&str> = present.iter().filter(|(n, p)| *p && !needed.contains(n)).map(|(n, _)| *n).collect();
+        let missing: Vec<&str> = needed
+            .iter()
+            .copied()
+            .filter(|k| !present.iter().any(|(n, p)| n == k && *p))
+            .collect();
+        let extra: Vec<&str> = present
+            .iter()
+            .filter(|(n, p)| *p && !needed.contains(n))
+            .map(|(n, _)| *n)
+            .collect();
         if !missing.is_empty() || !extra.is_empty() {
             return Err(format!(
                 "shape '{:?}' needs keys {:?}{}{}",
                 self.shape,
                 needed,
-                if missing.is_empty() { String::new() } else { format!("; missing {missing:?}") },
-                if extra.is_empty() { String::new() } else { format!("; not used by this shape: {extra:?}") },
+                if missing.is_empty() {
+                    String::new()
+                } else {
+                    format!("; missing {missing:?}")
+                },
+                if extra.is_empty() {
+                    String::new()
+                } else {
+                    format!("; not used by this shape: {extra:?}")
+                },
             ));
         }
         Ok(match self.shape {
-            ShapeKind::Rectangle => Shape::Rectangle { min: self.min.unwrap_or_default(), max: self.max.unwrap_or_default() },
-            ShapeKind::Polygon => Shape::Polygon { vertices: self.vertices.clone().unwrap_or_default() },
+            ShapeKind::Rectangle => Shape::Rectangle {
+                min: self.min.unwrap_or_default(),
+                max: self.max.unwrap_or_default(),
+            },
+            ShapeKind::Polygon => Shape::Polygon {
+                vertices: self.vertices.clone().unwrap_or_default(),
+            },
             ShapeKind::CircularSegment => Shape::CircularSegment {
                 start: self.start.unwrap_or_default(),
                 end: self.end.unwrap_or_default(),
@@ -253,9 +285,14 @@ impl FluidBlock {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum VelocityField {
-    Uniform { value: [f64; 2] },
+    Uniform {
+        value: [f64; 2],
+    },
     /// u = −U cos(2πx/λ) sin(2πy/λ), v = U sin(2πx/λ) cos(2πy/λ).
-    TaylorGreen { amplitude: f64, wavelength: f64 },
+    TaylorGreen {
+        amplitude: f64,
+        wavelength: f64,
+    },
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -299,7 +336,11 @@ pub struct OutputSettings {
 
 impl Default for OutputSettings {
     fn default() -> Self {
-        Self { interval: defaults::frame_interval(), probe_interval: defaults::probe_interval(), frames: true }
+        Self {
+            interval: defaults::frame_interval(),
+            probe_interval: defaults::probe_interval(),
+            frames: true,
+        }
     }
 }
 
@@ -313,7 +354,13 @@ pub enum ProbeSpec {
     /// Largest x reached by a material's particles (surge front).
     Front { name: String, material: String },
     /// Velocity along a line at chosen times.
-    VelocityProfile { name: String, start: [f64; 2], end: [f64; 2], points: usize, times: Vec<f64> },
+    VelocityProfile {
+        name: String,
+        start: [f64; 2],
+        end: [f64; 2],
+        points: usize,
+        times: Vec<f64>,
+    },
 }
 
 impl ProbeSpec {

@@ -33,20 +33,32 @@ pub fn check(c: &Case) -> Vec<String> {
         ));
     }
     if c.output.probe_interval < 0.0 {
-        p.push(format!("output.probe_interval = {}: must be ≥ 0", c.output.probe_interval));
+        p.push(format!(
+            "output.probe_interval = {}: must be ≥ 0",
+            c.output.probe_interval
+        ));
     }
     if c.solver.max_iterations == 0 {
         p.push("solver.max_iterations = 0: must be at least 1".into());
     }
     if c.shifting.d0 < 0.0 || c.shifting.a < 0.0 {
-        p.push(format!("shifting.a = {}, shifting.d0 = {}: must be ≥ 0", c.shifting.a, c.shifting.d0));
+        p.push(format!(
+            "shifting.a = {}, shifting.d0 = {}: must be ≥ 0",
+            c.shifting.a, c.shifting.d0
+        ));
     }
     if !(c.particles.smoothing_ratio >= 1.0 && c.particles.smoothing_ratio <= 2.0) {
-        p.push(format!("particles.smoothing_ratio = {}: outside the range 1–2 this kernel is meant for", c.particles.smoothing_ratio));
+        p.push(format!(
+            "particles.smoothing_ratio = {}: outside the range 1–2 this kernel is meant for",
+            c.particles.smoothing_ratio
+        ));
     }
     for (name, m) in &c.materials {
         if !(m.viscosity.is_finite() && m.viscosity >= 0.0) {
-            p.push(format!("materials.{name}.viscosity = {}: must be ≥ 0 (Pa·s)", m.viscosity));
+            p.push(format!(
+                "materials.{name}.viscosity = {}: must be ≥ 0 (Pa·s)",
+                m.viscosity
+            ));
         }
     }
     if c.materials.is_empty() {
@@ -57,7 +69,11 @@ pub fn check(c: &Case) -> Vec<String> {
     }
     for (k, f) in c.fluid.iter().enumerate() {
         if !c.materials.contains_key(&f.material) {
-            p.push(format!("fluid.{k}.material = '{}': no such material (known: {})", f.material, names(c)));
+            p.push(format!(
+                "fluid.{k}.material = '{}': no such material (known: {})",
+                f.material,
+                names(c)
+            ));
         }
         let shape = match f.shape() {
             Ok(shape) => shape,
@@ -69,37 +85,59 @@ pub fn check(c: &Case) -> Vec<String> {
         match &shape {
             Shape::Rectangle { min, max } => {
                 if !(min[0] < max[0] && min[1] < max[1]) {
-                    p.push(format!("fluid.{k}: rectangle min {min:?} is not below max {max:?}"));
+                    p.push(format!(
+                        "fluid.{k}: rectangle min {min:?} is not below max {max:?}"
+                    ));
                 }
             }
             Shape::Polygon { vertices } => {
                 if vertices.len() < 3 {
-                    p.push(format!("fluid.{k}.vertices: a polygon needs at least 3 vertices, got {}", vertices.len()));
+                    p.push(format!(
+                        "fluid.{k}.vertices: a polygon needs at least 3 vertices, got {}",
+                        vertices.len()
+                    ));
                 }
             }
-            Shape::CircularSegment { start, end, thickness } => {
+            Shape::CircularSegment {
+                start,
+                end,
+                thickness,
+            } => {
                 let chord = ((end[0] - start[0]).powi(2) + (end[1] - start[1]).powi(2)).sqrt();
                 if !(*thickness > 0.0 && *thickness <= chord / 2.0) {
-                    p.push(format!("fluid.{k}.thickness = {thickness}: must be in (0, chord/2 = {})", chord / 2.0));
+                    p.push(format!(
+                        "fluid.{k}.thickness = {thickness}: must be in (0, chord/2 = {})",
+                        chord / 2.0
+                    ));
                 }
             }
         }
         if let Some(VelocityField::TaylorGreen { wavelength, .. }) = &f.velocity
-            && !(*wavelength > 0.0)
+            && (wavelength.is_nan() || *wavelength <= 0.0)
         {
-            p.push(format!("fluid.{k}.velocity.wavelength = {wavelength}: must be positive"));
+            p.push(format!(
+                "fluid.{k}.velocity.wavelength = {wavelength}: must be positive"
+            ));
         }
     }
     for (k, w) in c.wall.iter().enumerate() {
         if w.layers == 0 {
-            p.push(format!("wall.{k}.layers = 0: a wall needs at least one layer (4 fill the kernel support)"));
+            p.push(format!(
+                "wall.{k}.layers = 0: a wall needs at least one layer (4 fill the kernel support)"
+            ));
         }
         if w.points.len() < 2 {
-            p.push(format!("wall.{k}.points: a wall needs at least 2 points, got {}", w.points.len()));
+            p.push(format!(
+                "wall.{k}.points: a wall needs at least 2 points, got {}",
+                w.points.len()
+            ));
         }
         for s in w.points.windows(2) {
             if s[0] == s[1] {
-                p.push(format!("wall.{k}.points: repeated point {:?} makes a zero-length segment", s[0]));
+                p.push(format!(
+                    "wall.{k}.points: repeated point {:?} makes a zero-length segment",
+                    s[0]
+                ));
             }
         }
     }
@@ -109,19 +147,29 @@ pub fn check(c: &Case) -> Vec<String> {
             p.push(format!("probe.{k}.name = '{}': used twice", probe.name()));
         }
         if probe.name().is_empty() || probe.name().contains(['/', '\\']) {
-            p.push(format!("probe.{k}.name = '{}': must be a plain file name", probe.name()));
+            p.push(format!(
+                "probe.{k}.name = '{}': must be a plain file name",
+                probe.name()
+            ));
         }
         match probe {
             ProbeSpec::Front { material, .. } if !c.materials.contains_key(material) => {
-                p.push(format!("probe.{k}.material = '{material}': no such material (known: {})", names(c)));
+                p.push(format!(
+                    "probe.{k}.material = '{material}': no such material (known: {})",
+                    names(c)
+                ));
             }
             ProbeSpec::VelocityProfile { points, .. } if *points < 2 => {
-                p.push(format!("probe.{k}.points = {points}: a profile needs at least 2 points"));
+                p.push(format!(
+                    "probe.{k}.points = {points}: a profile needs at least 2 points"
+                ));
             }
             _ => {}
         }
         if let Some(d) = &c.domain {
-            let inside = |q: [f64; 2]| q[0] >= d.min[0] && q[0] <= d.max[0] && q[1] >= d.min[1] && q[1] <= d.max[1];
+            let inside = |q: [f64; 2]| {
+                q[0] >= d.min[0] && q[0] <= d.max[0] && q[1] >= d.min[1] && q[1] <= d.max[1]
+            };
             let outside = match probe {
                 ProbeSpec::Elevation { x, .. } => !(x >= &d.min[0] && x <= &d.max[0]),
                 ProbeSpec::Pressure { point, .. } => !inside(*point),
@@ -129,19 +177,30 @@ pub fn check(c: &Case) -> Vec<String> {
                 ProbeSpec::Front { .. } => false,
             };
             if outside {
-                p.push(format!("probe.{k} ('{}'): lies outside the domain {:?}–{:?}", probe.name(), d.min, d.max));
+                p.push(format!(
+                    "probe.{k} ('{}'): lies outside the domain {:?}–{:?}",
+                    probe.name(),
+                    d.min,
+                    d.max
+                ));
             }
         }
     }
     if let Some(d) = &c.domain {
         if !(d.min[0] < d.max[0] && d.min[1] < d.max[1]) {
-            p.push(format!("domain: min {:?} is not below max {:?}", d.min, d.max));
+            p.push(format!(
+                "domain: min {:?} is not below max {:?}",
+                d.min, d.max
+            ));
         }
         for f in &c.fluid {
             let Ok(shape) = f.shape() else { continue };
             let (lo, hi) = geometry::bounds(&shape);
             if lo[0] < d.min[0] || lo[1] < d.min[1] || hi[0] > d.max[0] || hi[1] > d.max[1] {
-                p.push(format!("fluid block of '{}' reaches outside the domain", f.material));
+                p.push(format!(
+                    "fluid block of '{}' reaches outside the domain",
+                    f.material
+                ));
             }
         }
     }

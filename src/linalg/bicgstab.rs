@@ -17,9 +17,18 @@ pub enum SolveError {
     #[error(
         "BiCGSTAB did not converge: relative residual {relative_residual:.3e} after {iterations} iterations (tolerance {tolerance:.1e})"
     )]
-    NoConvergence { iterations: usize, relative_residual: f64, tolerance: f64 },
-    #[error("BiCGSTAB broke down (ρ or ω vanished) at iteration {iteration}, relative residual {relative_residual:.3e}")]
-    Breakdown { iteration: usize, relative_residual: f64 },
+    NoConvergence {
+        iterations: usize,
+        relative_residual: f64,
+        tolerance: f64,
+    },
+    #[error(
+        "BiCGSTAB broke down (ρ or ω vanished) at iteration {iteration}, relative residual {relative_residual:.3e}"
+    )]
+    Breakdown {
+        iteration: usize,
+        relative_residual: f64,
+    },
     #[error("the matrix has a zero on its diagonal in row {row}")]
     ZeroDiagonal { row: usize },
 }
@@ -74,21 +83,30 @@ impl BiCgStab {
         let b_norm = norm(b);
         if b_norm == 0.0 {
             x.iter_mut().for_each(|v| *v = 0.0);
-            return Ok(SolveReport { iterations: 0, relative_residual: 0.0 });
+            return Ok(SolveReport {
+                iterations: 0,
+                relative_residual: 0.0,
+            });
         }
         // r = b − A x
         a.mul(x, &mut self.r);
         self.r.par_iter_mut().zip(b).for_each(|(r, b)| *r = b - *r);
         let mut res = norm(&self.r) / b_norm;
         if res <= tolerance {
-            return Ok(SolveReport { iterations: 0, relative_residual: res });
+            return Ok(SolveReport {
+                iterations: 0,
+                relative_residual: res,
+            });
         }
         self.r_hat.copy_from_slice(&self.r);
         let (mut rho, mut alpha, mut omega) = (1.0, 1.0, 1.0);
         for it in 1..=max_iterations {
             let rho_new = dot(&self.r_hat, &self.r);
             if rho_new == 0.0 || omega == 0.0 {
-                return Err(SolveError::Breakdown { iteration: it, relative_residual: res });
+                return Err(SolveError::Breakdown {
+                    iteration: it,
+                    relative_residual: res,
+                });
             }
             let beta = (rho_new / rho) * (alpha / omega);
             rho = rho_new;
@@ -99,40 +117,78 @@ impl BiCgStab {
                 .zip(&self.v)
                 .for_each(|((p, r), v)| *p = r + beta * (*p - omega * v));
             // y = M⁻¹ p; v = A y
-            self.y.par_iter_mut().zip(&self.p).zip(&self.inv_diag).for_each(|((y, p), d)| *y = p * d);
+            self.y
+                .par_iter_mut()
+                .zip(&self.p)
+                .zip(&self.inv_diag)
+                .for_each(|((y, p), d)| *y = p * d);
             a.mul(&self.y, &mut self.v);
             let rv = dot(&self.r_hat, &self.v);
             if rv == 0.0 {
-                return Err(SolveError::Breakdown { iteration: it, relative_residual: res });
+                return Err(SolveError::Breakdown {
+                    iteration: it,
+                    relative_residual: res,
+                });
             }
             alpha = rho / rv;
             // s = r − α v
-            self.s.par_iter_mut().zip(&self.r).zip(&self.v).for_each(|((s, r), v)| *s = r - alpha * v);
+            self.s
+                .par_iter_mut()
+                .zip(&self.r)
+                .zip(&self.v)
+                .for_each(|((s, r), v)| *s = r - alpha * v);
             let s_norm = norm(&self.s) / b_norm;
             if s_norm <= tolerance {
-                x.par_iter_mut().zip(&self.y).for_each(|(x, y)| *x += alpha * y);
-                return Ok(SolveReport { iterations: it, relative_residual: s_norm });
+                x.par_iter_mut()
+                    .zip(&self.y)
+                    .for_each(|(x, y)| *x += alpha * y);
+                return Ok(SolveReport {
+                    iterations: it,
+                    relative_residual: s_norm,
+                });
             }
             // z = M⁻¹ s; t = A z
-            self.z.par_iter_mut().zip(&self.s).zip(&self.inv_diag).for_each(|((z, s), d)| *z = s * d);
+            self.z
+                .par_iter_mut()
+                .zip(&self.s)
+                .zip(&self.inv_diag)
+                .for_each(|((z, s), d)| *z = s * d);
             a.mul(&self.z, &mut self.t);
             let tt = dot(&self.t, &self.t);
-            omega = if tt > 0.0 { dot(&self.t, &self.s) / tt } else { 0.0 };
+            omega = if tt > 0.0 {
+                dot(&self.t, &self.s) / tt
+            } else {
+                0.0
+            };
             // x += α y + ω z; r = s − ω t
             x.par_iter_mut()
                 .zip(&self.y)
                 .zip(&self.z)
                 .for_each(|((x, y), z)| *x += alpha * y + omega * z);
-            self.r.par_iter_mut().zip(&self.s).zip(&self.t).for_each(|((r, s), t)| *r = s - omega * t);
+            self.r
+                .par_iter_mut()
+                .zip(&self.s)
+                .zip(&self.t)
+                .for_each(|((r, s), t)| *r = s - omega * t);
             res = norm(&self.r) / b_norm;
             if !res.is_finite() {
-                return Err(SolveError::Breakdown { iteration: it, relative_residual: res });
+                return Err(SolveError::Breakdown {
+                    iteration: it,
+                    relative_residual: res,
+                });
             }
             if res <= tolerance {
-                return Ok(SolveReport { iterations: it, relative_residual: res });
+                return Ok(SolveReport {
+                    iterations: it,
+                    relative_residual: res,
+                });
             }
         }
-        Err(SolveError::NoConvergence { iterations: max_iterations, relative_residual: res, tolerance })
+        Err(SolveError::NoConvergence {
+            iterations: max_iterations,
+            relative_residual: res,
+            tolerance,
+        })
     }
 }
 
@@ -143,7 +199,10 @@ mod tests {
     /// 2D five-point Laplacian with Dirichlet boundaries, plus an asymmetric perturbation.
     fn laplacian(m: usize, skew: f64) -> CsrMatrix {
         let n = m * m;
-        let mut a = CsrMatrix { row_start: vec![0], ..Default::default() };
+        let mut a = CsrMatrix {
+            row_start: vec![0],
+            ..Default::default()
+        };
         for r in 0..n {
             let (i, j) = (r % m, r / m);
             let mut push = |c: usize, v: f64| {
@@ -175,12 +234,20 @@ mod tests {
         let mut b = vec![0.0; 1600];
         a.mul(&exact, &mut b);
         let mut x = vec![0.0; 1600];
-        let rep = BiCgStab::default().solve(&a, &b, &mut x, 1e-10, 1000).unwrap();
-        let err = exact.iter().zip(&x).map(|(e, x)| (e - x).abs()).fold(0.0, f64::max);
+        let rep = BiCgStab::default()
+            .solve(&a, &b, &mut x, 1e-10, 1000)
+            .unwrap();
+        let err = exact
+            .iter()
+            .zip(&x)
+            .map(|(e, x)| (e - x).abs())
+            .fold(0.0, f64::max);
         assert!(err < 1e-7, "max error {err}, {rep:?}");
         assert!(rep.relative_residual <= 1e-10);
         // Warm start from the solution converges at once.
-        let rep2 = BiCgStab::default().solve(&a, &b, &mut x, 1e-8, 1000).unwrap();
+        let rep2 = BiCgStab::default()
+            .solve(&a, &b, &mut x, 1e-8, 1000)
+            .unwrap();
         assert_eq!(rep2.iterations, 0);
     }
 
@@ -189,10 +256,17 @@ mod tests {
         let a = laplacian(40, 0.0);
         let b = vec![1.0; 1600];
         let mut x = vec![0.0; 1600];
-        let err = BiCgStab::default().solve(&a, &b, &mut x, 1e-12, 3).unwrap_err();
-        assert!(matches!(err, SolveError::NoConvergence { iterations: 3, .. }));
+        let err = BiCgStab::default()
+            .solve(&a, &b, &mut x, 1e-12, 3)
+            .unwrap_err();
+        assert!(matches!(
+            err,
+            SolveError::NoConvergence { iterations: 3, .. }
+        ));
         let z = CsrMatrix::from_dense(&[vec![0.0, 1.0], vec![1.0, 1.0]]);
-        let err = BiCgStab::default().solve(&z, &[1.0, 1.0], &mut [0.0, 0.0], 1e-8, 10).unwrap_err();
+        let err = BiCgStab::default()
+            .solve(&z, &[1.0, 1.0], &mut [0.0, 0.0], 1e-8, 10)
+            .unwrap_err();
         assert_eq!(err, SolveError::ZeroDiagonal { row: 0 });
     }
 }

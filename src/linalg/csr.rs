@@ -20,14 +20,17 @@ impl CsrMatrix {
 
     /// y = A x, rows in parallel.
     pub fn mul(&self, x: &[f64], y: &mut [f64]) {
-        y.par_iter_mut().with_min_len(1024).enumerate().for_each(|(r, yr)| {
-            let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
-            let mut s = 0.0;
-            for k in a..b {
-                s += self.val[k] * x[self.col[k] as usize];
-            }
-            *yr = s;
-        });
+        y.par_iter_mut()
+            .with_min_len(1024)
+            .enumerate()
+            .for_each(|(r, yr)| {
+                let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
+                let mut s = 0.0;
+                for k in a..b {
+                    s += self.val[k] * x[self.col[k] as usize];
+                }
+                *yr = s;
+            });
     }
 
     /// The diagonal (zero where a row has no diagonal entry).
@@ -36,14 +39,19 @@ impl CsrMatrix {
             .into_par_iter()
             .map(|r| {
                 let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
-                (a..b).find(|&k| self.col[k] as usize == r).map_or(0.0, |k| self.val[k])
+                (a..b)
+                    .find(|&k| self.col[k] as usize == r)
+                    .map_or(0.0, |k| self.val[k])
             })
             .collect()
     }
 
     /// Builds a matrix from dense rows (tests and small examples).
     pub fn from_dense(rows: &[Vec<f64>]) -> Self {
-        let mut m = CsrMatrix { row_start: vec![0], ..Default::default() };
+        let mut m = CsrMatrix {
+            row_start: vec![0],
+            ..Default::default()
+        };
         for row in rows {
             for (c, &v) in row.iter().enumerate() {
                 if v != 0.0 {
@@ -63,7 +71,11 @@ mod tests {
 
     #[test]
     fn multiply_and_diagonal() {
-        let m = CsrMatrix::from_dense(&[vec![2.0, -1.0, 0.0], vec![0.0, 3.0, 1.0], vec![1.0, 0.0, 0.0]]);
+        let m = CsrMatrix::from_dense(&[
+            vec![2.0, -1.0, 0.0],
+            vec![0.0, 3.0, 1.0],
+            vec![1.0, 0.0, 0.0],
+        ]);
         let mut y = vec![0.0; 3];
         m.mul(&[1.0, 2.0, 3.0], &mut y);
         assert_eq!(y, vec![0.0, 9.0, 1.0]);

@@ -32,12 +32,23 @@ mod tests {
 
     #[test]
     fn reductions_do_not_depend_on_thread_count() {
-        let a: Vec<f64> = (0..100_003).map(|i| ((i * 37) % 101) as f64 * 1e-3 + 1.0 / (i + 1) as f64).collect();
-        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+        let a: Vec<f64> = (0..100_003)
+            .map(|i| ((i * 37) % 101) as f64 * 1e-3 + 1.0 / (i + 1) as f64)
+            .collect();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let three = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
         let d1 = one.install(|| dot(&a, &a));
         let d3 = three.install(|| dot(&a, &a));
         assert_eq!(d1.to_bits(), d3.to_bits());
-        assert_eq!(one.install(|| sum(&a)).to_bits(), three.install(|| sum(&a)).to_bits());
+        assert_eq!(
+            one.install(|| sum(&a)).to_bits(),
+            three.install(|| sum(&a)).to_bits()
+        );
     }
 }

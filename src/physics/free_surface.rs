@@ -33,7 +33,11 @@ pub fn fills<const D: usize>(p: &Particles<D>, j: usize) -> bool {
 
 /// ∇·r for every non-dummy particle, over fluid and wet-wall neighbours (wall flags must be
 /// current).
-pub fn divergence_of_position<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, out: &mut [f64]) {
+pub fn divergence_of_position<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    out: &mut [f64],
+) {
     out.par_iter_mut().enumerate().for_each(|(i, div)| {
         if p.kind[i] == Kind::Dummy {
             *div = D as f64;
@@ -86,9 +90,9 @@ pub fn detect<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, thresho
                 && (pairs.range(i).len() < MIN_NEIGHBOURS || pp.div_position[i] < threshold)
         })
         .collect();
-    for i in 0..p.len() {
-        if p.kind[i] == Kind::Fluid {
-            p.free_surface[i] = fluid_flags[i];
+    for ((flag, kind), fluid_flag) in p.free_surface.iter_mut().zip(&p.kind).zip(fluid_flags) {
+        if *kind == Kind::Fluid {
+            *flag = fluid_flag;
         }
     }
 }
@@ -98,7 +102,11 @@ pub fn detect<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, thresho
 pub const OPEN_CONE_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
 /// Unit outward normal −Σ_j V_j ∇_i W_ij / |…| (zero where the sum vanishes).
-pub fn outward_normal<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, i: usize) -> Vector<D> {
+pub fn outward_normal<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    i: usize,
+) -> Vector<D> {
     let mut n = Vector::zero();
     for k in pairs.range(i) {
         let j = pairs.neighbour[k] as usize;

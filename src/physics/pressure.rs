@@ -68,7 +68,9 @@ pub const NEUMANN_REGULARISATION: f64 = 1e-6;
 /// which the difference-form gradient does not see.
 fn regularise_pure_neumann(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &mut [f64]) {
     let diagonal = matrix.diagonal();
-    let fluid: Vec<usize> = (0..row_kind.len()).filter(|&r| row_kind[r] == RowKind::Fluid).collect();
+    let fluid: Vec<usize> = (0..row_kind.len())
+        .filter(|&r| row_kind[r] == RowKind::Fluid)
+        .collect();
     if fluid.is_empty() {
         return;
     }
@@ -77,7 +79,10 @@ fn regularise_pure_neumann(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &m
     let shift = NEUMANN_REGULARISATION * mean_diagonal;
     for &r in &fluid {
         rhs[r] -= mean_source;
-        let (a, b) = (matrix.row_start[r] as usize, matrix.row_start[r + 1] as usize);
+        let (a, b) = (
+            matrix.row_start[r] as usize,
+            matrix.row_start[r + 1] as usize,
+        );
         if let Some(k) = (a..b).find(|&k| matrix.col[k] as usize == r) {
             matrix.val[k] += shift;
         }
@@ -127,7 +132,14 @@ fn wall_row<const D: usize>(
 /// −m_j 8/(ρ_i+ρ_j)² (r_ij·∇W)/(r_ij²+η²) ≥ 0: the Shao & Lo (2003) Laplacian (eq. 8), sign
 /// flipped so that the matrix has a positive diagonal.
 #[inline]
-fn laplacian_coefficient<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, i: usize, j: usize, k: usize, eta2: f64) -> f64 {
+fn laplacian_coefficient<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    i: usize,
+    j: usize,
+    k: usize,
+    eta2: f64,
+) -> f64 {
     let r2 = pairs.rij[k].norm_squared();
     let rho_sum = p.density[i] + p.density[j];
     -p.mass(j) * 8.0 / (rho_sum * rho_sum) * pairs.f[k] * r2 / (r2 + eta2)
@@ -180,30 +192,33 @@ fn wall_pressure_gradient<const D: usize>(
 ) {
     out.resize(p.len(), Vector::zero());
     has_fluid.resize(p.len(), false);
-    out.par_iter_mut().zip(has_fluid.par_iter_mut()).enumerate().for_each(|(i, (g, any))| {
-        *g = Vector::zero();
-        *any = false;
-        if p.kind[i] != Kind::Wall {
-            return;
-        }
-        let (mut wsum, mut rho, mut vel) = (0.0, 0.0, Vector::<D>::zero());
-        for k in pairs.range(i) {
-            let j = pairs.neighbour[k] as usize;
-            if p.kind[j] == Kind::Fluid {
-                let w = p.volume[j] * pairs.w[k];
-                wsum += w;
-                rho += w * p.density[j];
-                vel += (u[j] - p.velocity[j]) * w;
+    out.par_iter_mut()
+        .zip(has_fluid.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (g, any))| {
+            *g = Vector::zero();
+            *any = false;
+            if p.kind[i] != Kind::Wall {
+                return;
             }
-        }
-        if wsum > 0.0 {
-            *any = true;
-            let n = p.wall_normal[i];
-            let normal_acceleration = (vel / wsum).dot(&n) / dt;
-            let tangential_force = gravity - n * gravity.dot(&n);
-            *g = (tangential_force + n * normal_acceleration) * (rho / wsum);
-        }
-    });
+            let (mut wsum, mut rho, mut vel) = (0.0, 0.0, Vector::<D>::zero());
+            for k in pairs.range(i) {
+                let j = pairs.neighbour[k] as usize;
+                if p.kind[j] == Kind::Fluid {
+                    let w = p.volume[j] * pairs.w[k];
+                    wsum += w;
+                    rho += w * p.density[j];
+                    vel += (u[j] - p.velocity[j]) * w;
+                }
+            }
+            if wsum > 0.0 {
+                *any = true;
+                let n = p.wall_normal[i];
+                let normal_acceleration = (vel / wsum).dot(&n) / dt;
+                let tangential_force = gravity - n * gravity.dot(&n);
+                *g = (tangential_force + n * normal_acceleration) * (rho / wsum);
+            }
+        });
 }
 
 impl<const D: usize> Ppe<D> {
@@ -222,19 +237,27 @@ impl<const D: usize> Ppe<D> {
         let wall_velocity = |b: u16| s.wall_velocity(b);
         divergence(p, pairs, l, u_star, &wall_velocity, &mut self.divergence);
         let mut has_fluid = Vec::new();
-        wall_pressure_gradient(p, pairs, u_star, s.gravity, dt, &mut self.wall_gradient, &mut has_fluid);
+        wall_pressure_gradient(
+            p,
+            pairs,
+            u_star,
+            s.gravity,
+            dt,
+            &mut self.wall_gradient,
+            &mut has_fluid,
+        );
 
         // Rows: every fluid and wall particle.
         self.row_of.clear();
         self.row_of.resize(n, NO_ROW);
         self.particle_of_row.clear();
         self.row_kind.clear();
-        for i in 0..n {
+        for (i, &wet) in has_fluid.iter().enumerate().take(n) {
             let kind = match p.kind[i] {
                 Kind::Dummy => continue,
                 Kind::Fluid if p.free_surface[i] => RowKind::Dirichlet,
                 Kind::Fluid => RowKind::Fluid,
-                Kind::Wall if has_fluid[i] && !p.free_surface[i] => RowKind::Wall,
+                Kind::Wall if wet && !p.free_surface[i] => RowKind::Wall,
                 Kind::Wall => RowKind::Dirichlet,
             };
             self.row_of[i] = self.particle_of_row.len() as u32;
@@ -373,9 +396,16 @@ impl<const D: usize> Ppe<D> {
         // Warm start from the previous pressure.
         self.solution.resize(rows, 0.0);
         for (r, x) in self.solution.iter_mut().enumerate() {
-            *x = if self.row_kind[r] == RowKind::Dirichlet { 0.0 } else { p.pressure[self.particle_of_row[r] as usize] };
+            *x = if self.row_kind[r] == RowKind::Dirichlet {
+                0.0
+            } else {
+                p.pressure[self.particle_of_row[r] as usize]
+            };
         }
-        let SolveReport { iterations, relative_residual } = self.solver.solve(
+        let SolveReport {
+            iterations,
+            relative_residual,
+        } = self.solver.solve(
             &self.matrix,
             &self.rhs,
             &mut self.solution,
@@ -385,13 +415,21 @@ impl<const D: usize> Ppe<D> {
 
         if pure_neumann {
             // Report the level-free pressure with zero mean over the fluid.
-            let fluid: Vec<f64> = (0..rows).filter(|&r| self.row_kind[r] == RowKind::Fluid).map(|r| self.solution[r]).collect();
+            let fluid: Vec<f64> = (0..rows)
+                .filter(|&r| self.row_kind[r] == RowKind::Fluid)
+                .map(|r| self.solution[r])
+                .collect();
             let mean = fluid.iter().sum::<f64>() / fluid.len().max(1) as f64;
             self.solution.iter_mut().for_each(|x| *x -= mean);
         }
         self.write_pressures(&mut s.particles);
         correct_velocity(&mut s.particles, pairs, l, u_star, dt);
-        Ok(PpeStats { iterations, relative_residual, unknowns: rows, pure_neumann })
+        Ok(PpeStats {
+            iterations,
+            relative_residual,
+            unknowns: rows,
+            pure_neumann,
+        })
     }
 
     fn write_pressures(&self, p: &mut Particles<D>) {
@@ -409,19 +447,29 @@ impl<const D: usize> Ppe<D> {
                     return 0.0;
                 }
                 let w = p.wall_owner[d] as usize;
-                if p.free_surface[w] { 0.0 } else { p.pressure[w] + walls::dummy_pressure_offset(p, d, &self.wall_gradient) }
+                if p.free_surface[w] {
+                    0.0
+                } else {
+                    p.pressure[w] + walls::dummy_pressure_offset(p, d, &self.wall_gradient)
+                }
             })
             .collect();
-        for d in 0..n {
-            if p.kind[d] == Kind::Dummy {
-                p.pressure[d] = dummy[d];
+        for ((pressure, kind), value) in p.pressure.iter_mut().zip(&p.kind).zip(dummy) {
+            if *kind == Kind::Dummy {
+                *pressure = value;
             }
         }
     }
 }
 
 /// uⁿ⁺¹ = u* − Δt/ρ_i Σ_j V_j (p_j − p_i) L_i ∇_i W_ij (eq. 9 with the difference form).
-fn correct_velocity<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, l: &[Matrix<D>], u_star: &[Vector<D>], dt: f64) {
+fn correct_velocity<const D: usize>(
+    p: &mut Particles<D>,
+    pairs: &PairList<D>,
+    l: &[Matrix<D>],
+    u_star: &[Vector<D>],
+    dt: f64,
+) {
     let new: Vec<Vector<D>> = (0..p.len())
         .into_par_iter()
         .with_min_len(256)
@@ -436,6 +484,11 @@ fn correct_velocity<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, l
 }
 
 /// Pressure gradient ∇p/ρ of fluid particle i over its filled neighbours.
-pub fn pressure_gradient<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, l: &[Matrix<D>], i: usize) -> Vector<D> {
+pub fn pressure_gradient<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    l: &[Matrix<D>],
+    i: usize,
+) -> Vector<D> {
     crate::physics::gradient::scalar_gradient(p, pairs, l, |j| p.pressure[j], i) / p.density[i]
 }

@@ -18,7 +18,13 @@ pub struct ShiftStats {
 }
 
 /// Shift vector of fluid particle i (not yet applied).
-fn shift_of<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: usize, dt: f64, w_dx: f64) -> Vector<D> {
+fn shift_of<const D: usize>(
+    s: &State<D>,
+    pairs: &PairList<D>,
+    i: usize,
+    dt: f64,
+    w_dx: f64,
+) -> Vector<D> {
     let p: &Particles<D> = &s.particles;
     let st = &s.settings;
     let h = s.h();
@@ -41,26 +47,47 @@ fn shift_of<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: usize, dt: f64
     let shift = walls::block_penetration(s, pairs, i, shift, false);
     let cap = st.shifting_cap_dx * st.dx;
     let len = shift.norm();
-    if len > cap { shift * (cap / len) } else { shift }
+    if len > cap {
+        shift * (cap / len)
+    } else {
+        shift
+    }
 }
 
 /// Shifts fluid particles and Taylor-corrects their velocity. `pairs` and `grad_u` are at the
 /// current (unshifted) positions; `div_position` must be current too.
-pub fn apply<const D: usize>(s: &mut State<D>, pairs: &PairList<D>, grad_u: &[Matrix<D>], dt: f64) -> ShiftStats {
+pub fn apply<const D: usize>(
+    s: &mut State<D>,
+    pairs: &PairList<D>,
+    grad_u: &[Matrix<D>],
+    dt: f64,
+) -> ShiftStats {
     let w_dx = s.kernel.w(s.settings.dx);
     let shifts: Vec<Vector<D>> = (0..s.particles.len())
         .into_par_iter()
         .with_min_len(256)
-        .map(|i| if s.particles.kind[i] == Kind::Fluid { shift_of(s, pairs, i, dt, w_dx) } else { Vector::zero() })
+        .map(|i| {
+            if s.particles.kind[i] == Kind::Fluid {
+                shift_of(s, pairs, i, dt, w_dx)
+            } else {
+                Vector::zero()
+            }
+        })
         .collect();
     let domain = s.domain;
     let p = &mut s.particles;
-    p.position.par_iter_mut().zip(p.velocity.par_iter_mut()).enumerate().for_each(|(i, (x, u))| {
-        let d = shifts[i];
-        *x += d;
-        domain.wrap(x);
-        *u += grad_u[i].mul_vec(&d);
-    });
+    p.position
+        .par_iter_mut()
+        .zip(p.velocity.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (x, u))| {
+            let d = shifts[i];
+            *x += d;
+            domain.wrap(x);
+            *u += grad_u[i].mul_vec(&d);
+        });
     let max = shifts.iter().map(|d| d.norm()).fold(0.0, f64::max);
-    ShiftStats { max_shift_dx: max / s.settings.dx }
+    ShiftStats {
+        max_shift_dx: max / s.settings.dx,
+    }
 }

@@ -33,14 +33,43 @@ pub fn choose<const D: usize>(s: &State<D>) -> (f64, Limit) {
         .filter(|&i| p.kind[i] == Kind::Fluid)
         .map(|i| p.velocity[i].norm())
         .fold(0.0, f64::max);
-    let nu_max = s.materials.iter().map(|m| m.kinematic_viscosity()).fold(0.0, f64::max);
+    let nu_max = s
+        .materials
+        .iter()
+        .map(|m| m.kinematic_viscosity())
+        .fold(0.0, f64::max);
     let g = s.gravity.norm();
     let st = &s.settings;
     let candidates = [
-        (if u_max > 0.0 { st.cfl * h / u_max } else { f64::INFINITY }, Limit::Cfl),
-        (if nu_max > 0.0 { st.viscous_number * h * h / nu_max } else { f64::INFINITY }, Limit::Viscous),
-        (if g > 0.0 { st.force_number * (h / g).sqrt() } else { f64::INFINITY }, Limit::BodyForce),
+        (
+            if u_max > 0.0 {
+                st.cfl * h / u_max
+            } else {
+                f64::INFINITY
+            },
+            Limit::Cfl,
+        ),
+        (
+            if nu_max > 0.0 {
+                st.viscous_number * h * h / nu_max
+            } else {
+                f64::INFINITY
+            },
+            Limit::Viscous,
+        ),
+        (
+            if g > 0.0 {
+                st.force_number * (h / g).sqrt()
+            } else {
+                f64::INFINITY
+            },
+            Limit::BodyForce,
+        ),
         (st.dt_max, Limit::Cap),
     ];
-    candidates.into_iter().fold((f64::INFINITY, Limit::Cap), |best, c| if c.0 < best.0 { c } else { best })
+    candidates
+        .into_iter()
+        .fold((f64::INFINITY, Limit::Cap), |best, c| {
+            if c.0 < best.0 { c } else { best }
+        })
 }

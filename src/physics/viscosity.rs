@@ -22,14 +22,18 @@ fn viscous_acceleration<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: us
         let r2 = r.norm_squared();
         let shape = pairs.f[k] * r2 / (r2 + eta2);
         let (mu_sum, du) = match p.kind[j] {
-            Kind::Fluid => (mu_i + s.materials[p.phase[j] as usize].viscosity_pa_s, p.velocity[i] - p.velocity[j]),
+            Kind::Fluid => (
+                mu_i + s.materials[p.phase[j] as usize].viscosity_pa_s,
+                p.velocity[i] - p.velocity[j],
+            ),
             Kind::Wall | Kind::Dummy => {
                 let body = p.wall_body[j];
                 match s.walls[body as usize].condition {
                     WallCondition::FreeSlip => continue,
-                    WallCondition::NoSlip => {
-                        (2.0 * mu_i, walls::no_slip_difference(p, i, j, s.wall_velocity(body), r))
-                    }
+                    WallCondition::NoSlip => (
+                        2.0 * mu_i,
+                        walls::no_slip_difference(p, i, j, s.wall_velocity(body), r),
+                    ),
                 }
             }
         };
@@ -40,14 +44,23 @@ fn viscous_acceleration<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: us
 }
 
 /// Writes u* for every particle: fluid from eq. (6), walls their prescribed velocity.
-pub fn predict<const D: usize>(s: &State<D>, pairs: &PairList<D>, dt: f64, u_star: &mut Vec<Vector<D>>) {
+pub fn predict<const D: usize>(
+    s: &State<D>,
+    pairs: &PairList<D>,
+    dt: f64,
+    u_star: &mut Vec<Vector<D>>,
+) {
     let p = &s.particles;
     u_star.resize(p.len(), Vector::zero());
-    u_star.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, u)| {
-        *u = if p.kind[i] == Kind::Fluid {
-            p.velocity[i] + (viscous_acceleration(s, pairs, i) + s.gravity) * dt
-        } else {
-            p.velocity[i]
-        };
-    });
+    u_star
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(i, u)| {
+            *u = if p.kind[i] == Kind::Fluid {
+                p.velocity[i] + (viscous_acceleration(s, pairs, i) + s.gravity) * dt
+            } else {
+                p.velocity[i]
+            };
+        });
 }

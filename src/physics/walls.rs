@@ -25,14 +25,22 @@ pub fn no_slip_difference<const D: usize>(
     // Distances from the surface, measured with the minimum-image displacement rij.
     let d_wall = (p.wall_point[j] - p.position[j]).dot(&n).max(0.0);
     let d_fluid = (rij + (p.position[j] - p.wall_point[j])).dot(&n);
-    let beta = if d_fluid > 1e-12 { (1.0 + d_wall / d_fluid).min(NO_SLIP_BETA_MAX) } else { NO_SLIP_BETA_MAX };
+    let beta = if d_fluid > 1e-12 {
+        (1.0 + d_wall / d_fluid).min(NO_SLIP_BETA_MAX)
+    } else {
+        NO_SLIP_BETA_MAX
+    };
     (p.velocity[i] - wall_velocity) * beta
 }
 
 /// Pressure of dummy particle d relative to its wall particle: p_d − p_w = ∇p_w·(r_d − r_w),
 /// with `gradient[w]` = ρ (g_t + a_n n) at the wall particle: the tangential body force and the
 /// normal Neumann condition a_n = (ũ* − u_wall)·n/Δt. At rest this is the hydrostatic ρ g.
-pub fn dummy_pressure_offset<const D: usize>(p: &Particles<D>, d: usize, gradient: &[Vector<D>]) -> f64 {
+pub fn dummy_pressure_offset<const D: usize>(
+    p: &Particles<D>,
+    d: usize,
+    gradient: &[Vector<D>],
+) -> f64 {
     let w = p.wall_owner[d] as usize;
     gradient[w].dot(&(p.position[d] - p.position[w]))
 }
@@ -57,25 +65,33 @@ pub fn velocity_seen_by<const D: usize>(s: &State<D>, i: usize, j: usize) -> Vec
 
 /// Moves wall bodies with their prescribed velocity.
 pub fn move_bodies<const D: usize>(s: &mut State<D>, dt: f64) {
-    let velocities: Vec<Vector<D>> = (0..s.walls.len()).map(|b| s.wall_velocity(b as u16)).collect();
+    let velocities: Vec<Vector<D>> = (0..s.walls.len())
+        .map(|b| s.wall_velocity(b as u16))
+        .collect();
     let domain = s.domain;
     let p = &mut s.particles;
     let (kind, body) = (&p.kind, &p.wall_body);
-    p.position.par_iter_mut().zip(p.wall_point.par_iter_mut()).enumerate().for_each(|(i, (x, q))| {
-        if kind[i] != Kind::Fluid {
-            let v = velocities[body[i] as usize];
-            if v.norm_squared() > 0.0 {
-                *x += v * dt;
-                *q += v * dt;
-                domain.wrap(x);
+    p.position
+        .par_iter_mut()
+        .zip(p.wall_point.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (x, q))| {
+            if kind[i] != Kind::Fluid {
+                let v = velocities[body[i] as usize];
+                if v.norm_squared() > 0.0 {
+                    *x += v * dt;
+                    *q += v * dt;
+                    domain.wrap(x);
+                }
             }
-        }
-    });
+        });
 }
 
 /// Sets wall and dummy velocities to their body's velocity.
 pub fn impose_velocity<const D: usize>(s: &mut State<D>) {
-    let velocities: Vec<Vector<D>> = (0..s.walls.len()).map(|b| s.wall_velocity(b as u16)).collect();
+    let velocities: Vec<Vector<D>> = (0..s.walls.len())
+        .map(|b| s.wall_velocity(b as u16))
+        .collect();
     let p = &mut s.particles;
     let (kind, body) = (&p.kind, &p.wall_body);
     p.velocity.par_iter_mut().enumerate().for_each(|(i, u)| {
@@ -110,7 +126,11 @@ pub fn block_penetration<const D: usize>(
         // Distance of i from the wall surface through j's surface point.
         let d = (pairs.rij[k] + (p.position[j] - p.wall_point[j])).dot(&n);
         if d < limit {
-            let wall = if relative_to_wall { s.wall_velocity(p.wall_body[j]) } else { Vector::zero() };
+            let wall = if relative_to_wall {
+                s.wall_velocity(p.wall_body[j])
+            } else {
+                Vector::zero()
+            };
             let approach = (v - wall).dot(&n);
             if approach < 0.0 {
                 v -= n * approach;
@@ -121,13 +141,20 @@ pub fn block_penetration<const D: usize>(
 }
 
 /// Applies `block_penetration` to the velocity of every fluid particle.
-pub fn block_penetrating_velocities<const D: usize>(s: &mut State<D>, pairs: &crate::neighbours::PairList<D>) {
+pub fn block_penetrating_velocities<const D: usize>(
+    s: &mut State<D>,
+    pairs: &crate::neighbours::PairList<D>,
+) {
     let new: Vec<Vector<D>> = (0..s.particles.len())
         .into_par_iter()
         .with_min_len(256)
         .map(|i| {
             let u = s.particles.velocity[i];
-            if s.particles.kind[i] == Kind::Fluid { block_penetration(s, pairs, i, u, true) } else { u }
+            if s.particles.kind[i] == Kind::Fluid {
+                block_penetration(s, pairs, i, u, true)
+            } else {
+                u
+            }
         })
         .collect();
     s.particles.velocity = new;

@@ -7,7 +7,9 @@ pub fn poiseuille(y: f64, t: f64, force: f64, nu: f64, l: f64) -> f64 {
     let mut u = force / (2.0 * nu) * y * (l - y);
     for n in 0..500 {
         let k = (2 * n + 1) as f64;
-        u -= 4.0 * force * l * l / (nu * PI.powi(3) * k.powi(3)) * (k * PI * y / l).sin() * (-k * k * PI * PI * nu * t / (l * l)).exp();
+        u -= 4.0 * force * l * l / (nu * PI.powi(3) * k.powi(3))
+            * (k * PI * y / l).sin()
+            * (-k * k * PI * PI * nu * t / (l * l)).exp();
     }
     u
 }
@@ -18,7 +20,10 @@ pub fn couette(y: f64, t: f64, v0: f64, nu: f64, l: f64) -> f64 {
     for n in 1..2000 {
         let k = n as f64;
         let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
-        u += 2.0 * v0 / (k * PI) * sign * (k * PI * y / l).sin() * (-k * k * PI * PI * nu * t / (l * l)).exp();
+        u += 2.0 * v0 / (k * PI)
+            * sign
+            * (k * PI * y / l).sin()
+            * (-k * k * PI * PI * nu * t / (l * l)).exp();
     }
     u
 }
@@ -27,7 +32,10 @@ pub fn couette(y: f64, t: f64, v0: f64, nu: f64, l: f64) -> f64 {
 pub fn taylor_green(x: f64, y: f64, t: f64, amplitude: f64, nu: f64) -> [f64; 2] {
     let decay = (-8.0 * PI * PI * nu * t).exp();
     let (k, a) = (2.0 * PI, amplitude * decay);
-    [-a * (k * x).cos() * (k * y).sin(), a * (k * x).sin() * (k * y).cos()]
+    [
+        -a * (k * x).cos() * (k * y).sin(),
+        a * (k * x).sin() * (k * y).cos(),
+    ]
 }
 
 #[cfg(test)]

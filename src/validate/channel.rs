@@ -46,12 +46,22 @@ pub fn run(flow: Flow, out: &Path, fast: bool) -> Result<Report> {
     };
     let mut r = Report::new(name, fast);
     // Fast: L/10 and L/20 up to 0.225 s; full: L/20 and L/40 up to 1 s.
-    let (spacings, times): (&[f64], &[f64]) =
-        if fast { (&[1e-4, 5e-5], &[0.045, 0.1125, 0.225]) } else { (&[5e-5, 2.5e-5], &[0.045, 0.1125, 0.225, 1.0]) };
+    let (spacings, times): (&[f64], &[f64]) = if fast {
+        (&[1e-4, 5e-5], &[0.045, 0.1125, 0.225])
+    } else {
+        (&[5e-5, 2.5e-5], &[0.045, 0.1125, 0.225, 1.0])
+    };
     let mut final_errors = Vec::new();
-    let mut fig = Figure::new(format!("{name} start-up: u(y) at several times"), "u_x (m/s)", "y (m)");
+    let mut fig = Figure::new(
+        format!("{name} start-up: u(y) at several times"),
+        "u_x (m/s)",
+        "y (m)",
+    );
     for (level, &dx) in spacings.iter().enumerate() {
-        let case = load_case(file, &[format!("particles.dx={dx}"), "shifting.enabled=true".into()])?;
+        let case = load_case(
+            file,
+            &[format!("particles.dx={dx}"), "shifting.enabled=true".into()],
+        )?;
         let mut sim = Sim::new(&case)?;
         let mut error = 0.0;
         for &t in times {
@@ -60,16 +70,26 @@ pub fn run(flow: Flow, out: &Path, fast: bool) -> Result<Report> {
             let finest = level + 1 == spacings.len();
             let limit = if t >= 1.0 { 0.02 } else { 0.05 };
             if finest {
-                r.below(format!("L2 error at t = {t} s, dx = L/{:.0}", L / dx), e, limit);
+                r.below(
+                    format!("L2 error at t = {t} s, dx = L/{:.0}", L / dx),
+                    e,
+                    limit,
+                );
                 fig = fig.add(format!("ISPH t = {t}"), points, Style::Points);
-                let reference: Vec<(f64, f64)> = (0..=50).map(|k| (exact(flow, L * k as f64 / 50.0, t), L * k as f64 / 50.0)).collect();
+                let reference: Vec<(f64, f64)> = (0..=50)
+                    .map(|k| (exact(flow, L * k as f64 / 50.0, t), L * k as f64 / 50.0))
+                    .collect();
                 fig = fig.add(format!("exact t = {t}"), reference, Style::Line);
             }
             error = e;
         }
         final_errors.push(error);
     }
-    r.above("error ratio coarse/fine at the last time", final_errors[0] / final_errors[1], 1.0);
+    r.above(
+        "error ratio coarse/fine at the last time",
+        final_errors[0] / final_errors[1],
+        1.0,
+    );
     let png = format!("{name}_profiles.png");
     save_png(&fig, &out.join(&png))?;
     r.files.push(png);

@@ -18,8 +18,14 @@ fn volume_fraction(sim: &Sim) -> f64 {
     let w0 = s.kernel.w(0.0);
     let (mut sum, mut n) = (0.0, 0usize);
     for i in 0..p.len() {
-        if p.kind[i] == Kind::Fluid && p.div_position[i] > s.settings.free_surface_threshold + s.settings.shifting_band {
-            sum += pairs.range(i).map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k]).sum::<f64>() + p.volume[i] * w0;
+        if p.kind[i] == Kind::Fluid
+            && p.div_position[i] > s.settings.free_surface_threshold + s.settings.shifting_band
+        {
+            sum += pairs
+                .range(i)
+                .map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k])
+                .sum::<f64>()
+                + p.volume[i] * w0;
             n += 1;
         }
     }
@@ -27,7 +33,11 @@ fn volume_fraction(sim: &Sim) -> f64 {
 }
 
 pub fn run(out: &Path, fast: bool) -> Result<Report> {
-    let sets: Vec<String> = if fast { vec!["particles.dx=0.0146".into(), "time.end=0.3".into()] } else { vec![] };
+    let sets: Vec<String> = if fast {
+        vec!["particles.dx=0.0146".into(), "time.end=0.3".into()]
+    } else {
+        vec![]
+    };
     let case = load_case("dam_break.toml", &sets)?;
     let g = case.physics.gravity[1].abs();
     let dx = case.particles.dx;
@@ -45,24 +55,58 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     }
     let fraction_change = (volume_fraction(&sim) - fraction0).abs() / fraction0;
     let mut r = Report::new("dam_break", fast);
-    let retreat = series.windows(2).map(|w| w[0].1 - w[1].1).fold(0.0, f64::max);
+    let retreat = series
+        .windows(2)
+        .map(|w| w[0].1 - w[1].1)
+        .fold(0.0, f64::max);
     r.below("largest retreat of the front / dx", retreat / dx, 0.5);
     let ritter = 2.0 * (g * 2.0 * A).sqrt();
-    let before_impact: Vec<&(f64, f64)> = series.iter().filter(|(_, x)| *x < tank - 2.0 * dx).collect();
-    let speed = before_impact.windows(4).map(|w| (w[3].1 - w[0].1) / (w[3].0 - w[0].0)).fold(0.0, f64::max);
-    r.below(format!("front speed before impact / Ritter bound {ritter:.3} m/s"), speed / ritter, 1.0);
-    r.below("relative change of the interior kernel volume fraction", fraction_change, 0.02);
-    let rows: Vec<Vec<f64>> = series.iter().map(|(t, x)| vec![*t, *x, t * scale, x / A]).collect();
-    write_table(&out.join("front.csv"), &["time_s", "front_x_m", "T", "Z"], &rows)?;
+    let before_impact: Vec<&(f64, f64)> = series
+        .iter()
+        .filter(|(_, x)| *x < tank - 2.0 * dx)
+        .collect();
+    let speed = before_impact
+        .windows(4)
+        .map(|w| (w[3].1 - w[0].1) / (w[3].0 - w[0].0))
+        .fold(0.0, f64::max);
+    r.below(
+        format!("front speed before impact / Ritter bound {ritter:.3} m/s"),
+        speed / ritter,
+        1.0,
+    );
+    r.below(
+        "relative change of the interior kernel volume fraction",
+        fraction_change,
+        0.02,
+    );
+    let rows: Vec<Vec<f64>> = series
+        .iter()
+        .map(|(t, x)| vec![*t, *x, t * scale, x / A])
+        .collect();
+    write_table(
+        &out.join("front.csv"),
+        &["time_s", "front_x_m", "T", "Z"],
+        &rows,
+    )?;
     r.files.push("front.csv".into());
     let dimensionless: Vec<(f64, f64)> = series.iter().map(|(t, x)| (t * scale, x / A)).collect();
-    let ritter_line: Vec<(f64, f64)> = (0..=20).map(|k| {
-        let tt = 3.0 * k as f64 / 20.0;
-        (tt, (1.0 + 2.0 * tt / 2f64.sqrt()).min(4.0))
-    }).collect();
-    let fig = Figure::new(format!("Dam break surge front, a/dx = {:.0}", A / dx), "T = t sqrt(2g/a)", "Z = x/a")
-        .add("ISPH front", dimensionless, Style::Points)
-        .add("Ritter bound Z = 1 + sqrt(2) T (to the wall)", ritter_line, Style::Dashed);
+    let ritter_line: Vec<(f64, f64)> = (0..=20)
+        .map(|k| {
+            let tt = 3.0 * k as f64 / 20.0;
+            (tt, (1.0 + 2.0 * tt / 2f64.sqrt()).min(4.0))
+        })
+        .collect();
+    let fig = Figure::new(
+        format!("Dam break surge front, a/dx = {:.0}", A / dx),
+        "T = t sqrt(2g/a)",
+        "Z = x/a",
+    )
+    .add("ISPH front", dimensionless, Style::Points)
+    .add(
+        "Ritter bound Z = 1 + sqrt(2) T (to the wall)",
+        ritter_line,
+        Style::Dashed,
+    );
     save_png(&fig, &out.join("dam_break_front.png"))?;
     r.files.push("dam_break_front.png".into());
     Ok(r)

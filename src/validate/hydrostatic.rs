@@ -7,17 +7,33 @@ use anyhow::Result;
 use std::path::Path;
 
 pub fn run(out: &Path, fast: bool) -> Result<Report> {
-    let sets: Vec<String> = if fast { vec!["particles.dx=0.05".into(), "time.end=1.5".into()] } else { vec![] };
+    let sets: Vec<String> = if fast {
+        vec!["particles.dx=0.05".into(), "time.end=1.5".into()]
+    } else {
+        vec![]
+    };
     let case = load_case("hydrostatic.toml", &sets)?;
     let mut sim = Sim::new(&case)?;
-    let (rho, g) = (case.materials["water"].density, case.physics.gravity[1].abs());
+    let (rho, g) = (
+        case.materials["water"].density,
+        case.physics.gravity[1].abs(),
+    );
     let depth = 1.0;
     let dx = case.particles.dx;
     let p0 = &sim.state.particles;
-    let fluid: Vec<usize> = (0..p0.len()).filter(|&i| p0.kind[i] == Kind::Fluid).collect();
-    let top0 = fluid.iter().map(|&i| p0.position[i][1]).fold(f64::MIN, f64::max);
-    let top_row_count = fluid.iter().filter(|&&i| (p0.position[i][1] - top0).abs() < 1e-9).count();
-    let (mut bulk, mut wall, mut speed, mut surface, mut fs_count_error) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
+    let fluid: Vec<usize> = (0..p0.len())
+        .filter(|&i| p0.kind[i] == Kind::Fluid)
+        .collect();
+    let top0 = fluid
+        .iter()
+        .map(|&i| p0.position[i][1])
+        .fold(f64::MIN, f64::max);
+    let top_row_count = fluid
+        .iter()
+        .filter(|&&i| (p0.position[i][1] - top0).abs() < 1e-9)
+        .count();
+    let (mut bulk, mut wall, mut speed, mut surface, mut fs_count_error) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
     let mut profile = Vec::new();
     let t_end = case.time.end;
     let samples = 10;
@@ -28,9 +44,14 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
             continue;
         }
         let p = &sim.state.particles;
-        let z_s = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).map(|i| p.position[i][1]).fold(f64::MIN, f64::max);
+        let z_s = (0..p.len())
+            .filter(|&i| p.kind[i] == Kind::Fluid)
+            .map(|i| p.position[i][1])
+            .fold(f64::MIN, f64::max);
         surface = surface.max((z_s - top0).abs() / dx);
-        let fs = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid && p.free_surface[i]).count();
+        let fs = (0..p.len())
+            .filter(|&i| p.kind[i] == Kind::Fluid && p.free_surface[i])
+            .count();
         fs_count_error = fs_count_error.max(fs.abs_diff(top_row_count));
         profile.clear();
         for i in 0..p.len() {
@@ -65,9 +86,13 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
             (rho * g * (top0 - z), z)
         })
         .collect();
-    let fig = Figure::new(format!("Hydrostatic tank, t = {t_end} s"), "pressure (Pa)", "height z (m)")
-        .add("ISPH fluid particles", profile, Style::Points)
-        .add("rho g (z_s - z)", exact, Style::Line);
+    let fig = Figure::new(
+        format!("Hydrostatic tank, t = {t_end} s"),
+        "pressure (Pa)",
+        "height z (m)",
+    )
+    .add("ISPH fluid particles", profile, Style::Points)
+    .add("rho g (z_s - z)", exact, Style::Line);
     save_png(&fig, &out.join("hydrostatic_pressure.png"))?;
     r.files.push("hydrostatic_pressure.png".into());
     Ok(r)

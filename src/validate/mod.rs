@@ -15,7 +15,14 @@ use crate::step::{self, Workspace};
 use anyhow::{Context, Result};
 use std::path::Path;
 
-pub const NAMES: [&str; 6] = ["operators", "hydrostatic", "poiseuille", "couette", "taylor_green", "dam_break"];
+pub const NAMES: [&str; 6] = [
+    "operators",
+    "hydrostatic",
+    "poiseuille",
+    "couette",
+    "taylor_green",
+    "dam_break",
+];
 
 /// One checked quantity.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -38,16 +45,36 @@ pub struct Report {
 
 impl Report {
     fn new(name: &str, fast: bool) -> Self {
-        Self { name: name.into(), fast, metrics: Vec::new(), files: Vec::new() }
+        Self {
+            name: name.into(),
+            fast,
+            metrics: Vec::new(),
+            files: Vec::new(),
+        }
     }
     fn below(&mut self, name: impl Into<String>, value: f64, limit: f64) {
-        self.metrics.push(Metric { name: name.into(), value, criterion: format!("< {limit}"), passed: value < limit });
+        self.metrics.push(Metric {
+            name: name.into(),
+            value,
+            criterion: format!("< {limit}"),
+            passed: value < limit,
+        });
     }
     fn above(&mut self, name: impl Into<String>, value: f64, limit: f64) {
-        self.metrics.push(Metric { name: name.into(), value, criterion: format!("> {limit}"), passed: value > limit });
+        self.metrics.push(Metric {
+            name: name.into(),
+            value,
+            criterion: format!("> {limit}"),
+            passed: value > limit,
+        });
     }
     fn holds(&mut self, name: impl Into<String>, ok: bool, what: &str) {
-        self.metrics.push(Metric { name: name.into(), value: if ok { 1.0 } else { 0.0 }, criterion: what.into(), passed: ok });
+        self.metrics.push(Metric {
+            name: name.into(),
+            value: if ok { 1.0 } else { 0.0 },
+            criterion: what.into(),
+            passed: ok,
+        });
     }
     pub fn passed(&self) -> bool {
         self.metrics.iter().all(|m| m.passed)
@@ -64,7 +91,13 @@ impl Report {
             if self.passed() { "PASS" } else { "FAIL" }
         );
         for m in &self.metrics {
-            s += &format!("| {} | {:.4e} | {} | {} |\n", m.name, m.value, m.criterion, if m.passed { "pass" } else { "FAIL" });
+            s += &format!(
+                "| {} | {:.4e} | {} | {} |\n",
+                m.name,
+                m.value,
+                m.criterion,
+                if m.passed { "pass" } else { "FAIL" }
+            );
         }
         s
     }
@@ -90,7 +123,9 @@ pub fn run(name: &str, out: &Path, fast: bool) -> Result<Report> {
 
 /// Loads a case from `cases/` (the repository's, found from the crate root) with overrides.
 fn load_case(file: &str, sets: &[String]) -> Result<Case> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases").join(file);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases")
+        .join(file);
     Ok(case::load(&path, sets)?)
 }
 
@@ -106,7 +141,12 @@ impl Sim {
         let mut ws = Workspace::new(&state).map_err(anyhow::Error::msg)?;
         step::reorder(&mut state, &mut ws)?;
         let threshold = state.settings.free_surface_threshold;
-        crate::physics::free_surface::detect(&mut state.particles, &ws.neighbours.pairs, threshold, state.settings.dx);
+        crate::physics::free_surface::detect(
+            &mut state.particles,
+            &ws.neighbours.pairs,
+            threshold,
+            state.settings.dx,
+        );
         Ok(Self { state, ws })
     }
     /// Steps until t reaches `t` exactly (the last step is shortened).

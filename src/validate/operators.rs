@@ -32,9 +32,14 @@ fn lattice<const D: usize>(n: usize) -> (Particles<D>, Neighbours<D>, Quintic<D>
             wall_point: Vector::zero(),
         });
     }
-    let domain = Domain { min: Vector::splat(-1.0), max: Vector::splat(n as f64), periodic: [false; D] };
+    let domain = Domain {
+        min: Vector::splat(-1.0),
+        max: Vector::splat(n as f64),
+        periodic: [false; D],
+    };
     let mut nb = Neighbours::new(domain, kernel.support()).expect("lattice grid");
-    nb.rebuild(&p.position, &p.kind, &kernel).expect("lattice inside its box");
+    nb.rebuild(&p.position, &p.kind, &kernel)
+        .expect("lattice inside its box");
     (p, nb, kernel)
 }
 
@@ -43,7 +48,11 @@ fn index<const D: usize>(n: usize, c: [usize; D]) -> usize {
 }
 
 fn relative(report: &mut Report, name: &str, value: f64, reference: f64) {
-    report.below(format!("{name} = {value:.5} (ref {reference})"), ((value - reference) / reference).abs(), 1e-3);
+    report.below(
+        format!("{name} = {value:.5} (ref {reference})"),
+        ((value - reference) / reference).abs(),
+        1e-3,
+    );
 }
 
 pub fn run(fast: bool) -> Result<Report> {
@@ -62,7 +71,12 @@ pub fn run(fast: bool) -> Result<Report> {
     relative(&mut r, "div r (surface row)", div[top(0)], 1.2161);
     relative(&mut r, "div r (1 below)", div[top(1)], 1.7422);
     relative(&mut r, "div r (2 below)", div[top(2)], 1.9867);
-    relative(&mut r, "div r (90 deg corner)", div[index(n, [0, n - 1])], 0.7158);
+    relative(
+        &mut r,
+        "div r (90 deg corner)",
+        div[index(n, [0, n - 1])],
+        0.7158,
+    );
     // Morris/Shao–Lo Laplacian of f = x² + y² (exact 4), with η = 0 and η² = 0.01 h².
     let laplacian = |eta2: f64| {
         let f = |v: &Vector<2>| v.norm_squared();
@@ -75,26 +89,59 @@ pub fn run(fast: bool) -> Result<Report> {
             })
             .sum::<f64>()
     };
-    relative(&mut r, "Laplacian of x^2+y^2 (eta = 0)", laplacian(0.0), 4.0024);
-    relative(&mut r, "Laplacian of x^2+y^2 (eta^2 = 0.01 h^2)", laplacian(0.01 * 1.69), 3.9707);
+    relative(
+        &mut r,
+        "Laplacian of x^2+y^2 (eta = 0)",
+        laplacian(0.0),
+        4.0024,
+    );
+    relative(
+        &mut r,
+        "Laplacian of x^2+y^2 (eta^2 = 0.01 h^2)",
+        laplacian(0.01 * 1.69),
+        3.9707,
+    );
     // Difference-form gradient of p = x, uncorrected and corrected.
-    let raw: f64 = pairs.range(centre).map(|k| (p.position[pairs.neighbour[k] as usize][0] - p.position[centre][0]) * pairs.f[k] * pairs.rij[k][0]).sum();
+    let raw: f64 = pairs
+        .range(centre)
+        .map(|k| {
+            (p.position[pairs.neighbour[k] as usize][0] - p.position[centre][0])
+                * pairs.f[k]
+                * pairs.rij[k][0]
+        })
+        .sum();
     relative(&mut r, "grad x, difference form", raw, 1.0006);
     let mut l = Vec::new();
     gradient::correction_matrices(&p, pairs, &mut l);
     let g_top = gradient::scalar_gradient(&p, pairs, &l, |j| p.position[j][0], top(0));
     relative(&mut r, "grad x, corrected, at the surface", g_top[0], 1.0);
-    let grad_c: Vector<2> = pairs.range(top(0)).fold(Vector::zero(), |acc, k| acc + pairs.rij[k] * pairs.f[k]);
-    relative(&mut r, "|grad C| h at the surface", grad_c.norm() * 1.3, 0.5050);
+    let grad_c: Vector<2> = pairs
+        .range(top(0))
+        .fold(Vector::zero(), |acc, k| acc + pairs.rij[k] * pairs.f[k]);
+    relative(
+        &mut r,
+        "|grad C| h at the surface",
+        grad_c.norm() * 1.3,
+        0.5050,
+    );
     relative(&mut r, "W(dx)/W(0)", kernel.w(1.0) / kernel.w(0.0), 0.5804);
-    r.holds(format!("neighbours within 3h = {}", pairs.range(centre).len()), pairs.range(centre).len() == 44, "= 44");
+    r.holds(
+        format!("neighbours within 3h = {}", pairs.range(centre).len()),
+        pairs.range(centre).len() == 44,
+        "= 44",
+    );
 
     let n3 = 15;
     let (p3, nb3, _) = lattice::<3>(n3);
     let mut div3 = vec![0.0; p3.len()];
     free_surface::divergence_of_position(&p3, &nb3.pairs, &mut div3);
     let top3 = |below: usize| index(n3, [7, 7, n3 - 1 - below]);
-    relative(&mut r, "3D div r (interior)", div3[index(n3, [7, 7, 7])], 2.9995);
+    relative(
+        &mut r,
+        "3D div r (interior)",
+        div3[index(n3, [7, 7, 7])],
+        2.9995,
+    );
     relative(&mut r, "3D div r (surface)", div3[top3(0)], 1.9377);
     relative(&mut r, "3D div r (1 below)", div3[top3(1)], 2.7164);
     relative(&mut r, "3D div r (2 below)", div3[top3(2)], 2.9875);

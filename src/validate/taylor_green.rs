@@ -18,9 +18,16 @@ struct Run {
 }
 
 fn simulate(dx: f64, end: f64) -> Result<Run> {
-    let case = load_case("taylor_green.toml", &[format!("particles.dx={dx}"), format!("time.end={end}")])?;
+    let case = load_case(
+        "taylor_green.toml",
+        &[format!("particles.dx={dx}"), format!("time.end={end}")],
+    )?;
     let mut sim = Sim::new(&case)?;
-    let mut run = Run { decay: Vec::new(), linf: 0.0, l1_end: 0.0 };
+    let mut run = Run {
+        decay: Vec::new(),
+        linf: 0.0,
+        l1_end: 0.0,
+    };
     let samples = 20;
     for k in 1..=samples {
         let t = end * k as f64 / samples as f64;
@@ -46,30 +53,56 @@ fn simulate(dx: f64, end: f64) -> Result<Run> {
 /// Least-squares slope of ln U_max against t.
 fn fitted_rate(samples: &[(f64, f64)]) -> f64 {
     let n = samples.len() as f64;
-    let (sx, sy) = samples.iter().fold((0.0, 0.0), |(a, b), (t, u)| (a + t, b + u.ln()));
+    let (sx, sy) = samples
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (t, u)| (a + t, b + u.ln()));
     let (mx, my) = (sx / n, sy / n);
-    let (num, den) = samples.iter().fold((0.0, 0.0), |(a, b), (t, u)| (a + (t - mx) * (u.ln() - my), b + (t - mx).powi(2)));
+    let (num, den) = samples.iter().fold((0.0, 0.0), |(a, b), (t, u)| {
+        (a + (t - mx) * (u.ln() - my), b + (t - mx).powi(2))
+    });
     num / den
 }
 
 pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let mut r = Report::new("taylor_green", fast);
-    let (coarse_dx, fine_dx, end) = if fast { (1.0 / 25.0, 1.0 / 50.0, 1.0) } else { (1.0 / 50.0, 1.0 / 100.0, 2.0) };
+    let (coarse_dx, fine_dx, end) = if fast {
+        (1.0 / 25.0, 1.0 / 50.0, 1.0)
+    } else {
+        (1.0 / 50.0, 1.0 / 100.0, 2.0)
+    };
     let coarse = simulate(coarse_dx, end)?;
     let fine = simulate(fine_dx, end)?;
     let b = -8.0 * std::f64::consts::PI.powi(2) * NU;
     let measured = if fast { &fine } else { &coarse };
     let rate = fitted_rate(&measured.decay);
-    r.below(format!("decay rate {rate:.5} vs b = {b:.5}: relative error"), ((rate - b) / b).abs(), 0.03);
+    r.below(
+        format!("decay rate {rate:.5} vs b = {b:.5}: relative error"),
+        ((rate - b) / b).abs(),
+        0.03,
+    );
     r.below("L-infinity velocity error / U_max(t)", measured.linf, 0.05);
-    r.above("L1 error ratio coarse/fine at the end", coarse.l1_end / fine.l1_end, 1.5);
-    let exact: Vec<(f64, f64)> = (0..=40).map(|k| {
-        let t = end * k as f64 / 40.0;
-        (t, (b * t).exp())
-    }).collect();
+    r.above(
+        "L1 error ratio coarse/fine at the end",
+        coarse.l1_end / fine.l1_end,
+        1.5,
+    );
+    let exact: Vec<(f64, f64)> = (0..=40)
+        .map(|k| {
+            let t = end * k as f64 / 40.0;
+            (t, (b * t).exp())
+        })
+        .collect();
     let fig = Figure::new("Taylor-Green vortex, Re = 100", "t (s)", "U_max (m/s)")
-        .add(format!("ISPH dx = 1/{:.0}", 1.0 / coarse_dx), coarse.decay.clone(), Style::Points)
-        .add(format!("ISPH dx = 1/{:.0}", 1.0 / fine_dx), fine.decay.clone(), Style::Points)
+        .add(
+            format!("ISPH dx = 1/{:.0}", 1.0 / coarse_dx),
+            coarse.decay.clone(),
+            Style::Points,
+        )
+        .add(
+            format!("ISPH dx = 1/{:.0}", 1.0 / fine_dx),
+            fine.decay.clone(),
+            Style::Points,
+        )
         .add("exact exp(bt)", exact, Style::Line);
     save_png(&fig, &out.join("taylor_green_decay.png"))?;
     r.files.push("taylor_green_decay.png".into());

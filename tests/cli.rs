@@ -1,0 +1,191 @@
+//! The command line as a user meets it: checking and running cases, outputs, and clear errors.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn isph(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_isph"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("isph runs")
+}
+
+fn temp(name: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("isph-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    p
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn every_case_file_checks() {
+    for entry in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases")).unwrap() {
+        let path = entry.unwrap().path();
+        let o = isph(&["check", path.to_str().unwrap()]);
+        assert!(o.status.success(), "{}: {}", path.display(), stderr(&o));
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            text.contains("particles:") && text.contains("initial time step"),
+            "{text}"
+        );
+    }
+}
+
+#[test]
+fn a_run_writes_frames_probes_and_a_summary() {
+    let out = temp("run");
+    let o = isph(&[
+        "run",
+        "cases/dam_break.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "time.end=0.02",
+        "--set",
+        "output.interval=0.01",
+        "--set",
+        "particles.dx=0.0146",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let pvd = std::fs::read_to_string(out.join("particles.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 3, "{pvd}");
+    let frames: Vec<_> = std::fs::read_dir(out.join("particles")).unwrap().collect();
+    assert_eq!(frames.len(), 3);
+    let front = std::fs::read_to_string(out.join("probes/front.csv")).unwrap();
+    assert!(front.starts_with("time_s,front_x_m\n"), "{front}");
+    assert!(front.lines().count() > 3);
+    let pressure = std::fs::read_to_string(out.join("probes/wall_pressure_z003.csv")).unwrap();
+    assert!(pressure.starts_with("time_s,pressure_pa\n"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["finished"], true);
+    assert!(summary["steps"].as_u64().unwrap() > 0);
+    assert!(summary["ppe_iterations_mean"].as_f64().unwrap() > 0.0);
+    assert!(summary["time_step"]["limited_by"].is_object());
+    // An existing output folder is not overwritten without --force.
+    let again = isph(&[
+        "run",
+        "cases/dam_break.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "time.end=0.01",
+    ]);
+    assert!(!again.status.success());
+    assert!(stderr(&again).contains("--force"), "{}", stderr(&again));
+}
+
+#[test]
+fn a_velocity_profile_is_written_at_its_times() {
+    let out = temp("profile");
+    let o = isph(&[
+        "run",
+        "cases/couette.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "time.end=0.05",
+        "--set",
+        "particles.dx=1e-4",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("probes/profile.csv")).unwrap();
+    assert!(csv.starts_with("time_s,distance_m,x_m,y_m,u_x_m_s,u_y_m_s\n"));
+    // Times 0.0225 and 0.045 are reached, 21 points each.
+    assert_eq!(csv.lines().count(), 1 + 2 * 21, "{csv}");
+}
+
+fn check_error(args: &[&str], expected: &[&str]) {
+    let o = isph(args);
+    assert!(!o.status.success(), "{args:?} should fail");
+    let e = stderr(&o);
+    for part in expected {
+        assert!(e.contains(part), "{args:?}: '{part}' missing from: {e}");
+    }
+}
+
+#[test]
+fn bad_input_gets_a_message_naming_the_problem() {
+    let dir = temp("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/hydrostatic.toml"),
+    )
+    .unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let unknown = write(
+        "unknown.toml",
+        &base.replace("[time]\n", "[time]\nstop = 1.0\n"),
+    );
+    check_error(&["check", &unknown], &["stop", "time"]);
+    let syntax = write("syntax.toml", &base.replace("end = 3.0", "end = = 3.0"));
+    check_error(&["check", &syntax], &["line"]);
+    let wrong_type = write("type.toml", &base.replace("end = 3.0", "end = \"soon\""));
+    check_error(&["check", &wrong_type], &["time.end"]);
+    check_error(
+        &[
+            "check",
+            "cases/hydrostatic.toml",
+            "--set",
+            "particles.dx=-0.01",
+        ],
+        &["particles.dx", "-0.01", "positive"],
+    );
+    check_error(
+        &[
+            "check",
+            "cases/hydrostatic.toml",
+            "--set",
+            "materials.water.density=0",
+        ],
+        &["materials.water.density"],
+    );
+    check_error(
+        &[
+            "check",
+            "cases/hydrostatic.toml",
+            "--set",
+            "wall.0.layers=0",
+        ],
+        &["wall.0.layers"],
+    );
+    check_error(
+        &["check", "cases/hydrostatic.toml", "--set", "time.dt_min=1"],
+        &["time.dt_min", "dt_max"],
+    );
+    check_error(
+        &[
+            "check",
+            "cases/hydrostatic.toml",
+            "--set",
+            "probe.0.point=[9.0, 0.0]",
+        ],
+        &["probe.0", "outside the domain"],
+    );
+    check_error(
+        &["check", "cases/hydrostatic.toml", "--set", "solver.bogus=1"],
+        &["bogus"],
+    );
+    check_error(
+        &[
+            "check",
+            "cases/hydrostatic.toml",
+            "--set",
+            "fluid.0.material=oil",
+        ],
+        &["oil", "no such material"],
+    );
+    check_error(
+        &["check", "cases/hydrostatic.toml", "--set", "novalue"],
+        &["key=value"],
+    );
+    check_error(&["check", "cases/missing.toml"], &["cannot read"]);
+}
