@@ -206,6 +206,16 @@ pub fn run(
     probes.sample_profiles(&state).map_err(io)?;
 
     let (mass0, volume0) = fluid_totals(&state, &ws.neighbours.pairs);
+    let mut tally = Tally {
+        started: Instant::now(),
+        iterations: 0,
+        ppe_seconds: 0.0,
+        neighbour_seconds: 0.0,
+        step_seconds: 0.0,
+        mass0,
+        volume0,
+        limits: Limit::ALL.iter().map(|l| (l.name(), 0)).collect(),
+    };
     let progress = if opts.progress {
         ProgressBar::new(1000)
     } else {
@@ -217,14 +227,9 @@ pub fn run(
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let started = Instant::now();
     let mut next_frame = case.output.interval;
     let mut next_probe = case.output.probe_interval;
-    let (mut iterations_sum, mut ppe_seconds, mut neighbour_seconds, mut step_seconds) =
-        (0usize, 0.0, 0.0, 0.0);
     let end = case.time.end;
-    let mut limits: BTreeMap<&'static str, u64> =
-        Limit::ALL.iter().map(|l| (l.name(), 0)).collect();
 
     let result = loop {
         if state.time >= end * (1.0 - 1e-12) {
@@ -236,16 +241,16 @@ pub fn run(
             Err(e) => break Err(e),
         };
         summary.steps += 1;
-        iterations_sum += stats.ppe.iterations;
+        tally.iterations += stats.ppe.iterations;
         summary.ppe_iterations_max = summary.ppe_iterations_max.max(stats.ppe.iterations);
         summary.ppe_residual_max = summary.ppe_residual_max.max(stats.ppe.relative_residual);
-        ppe_seconds += stats.seconds.pressure;
-        neighbour_seconds += stats.seconds.neighbours;
-        step_seconds += stats.seconds.total;
+        tally.ppe_seconds += stats.seconds.pressure;
+        tally.neighbour_seconds += stats.seconds.neighbours;
+        tally.step_seconds += stats.seconds.total;
         let h = &mut summary.time_step;
         h.min_s = h.min_s.min(stats.dt);
         h.max_s = h.max_s.max(stats.dt);
-        *limits.entry(stats.limit.name()).or_default() += 1;
+        *tally.limits.entry(stats.limit.name()).or_default() += 1;
 
         if state.time >= next_probe - 1e-12 {
             probes.sample(&state).map_err(io)?;
@@ -258,20 +263,7 @@ pub fn run(
             while next_frame <= state.time {
                 next_frame += case.output.interval;
             }
-            fill_summary(
-                &mut summary,
-                &state,
-                &ws.neighbours.pairs,
-                started,
-                iterations_sum,
-                ppe_seconds,
-                neighbour_seconds,
-                step_seconds,
-                mass0,
-                volume0,
-                &limits,
-                frames.count,
-            );
+            tally.fill(&mut summary, &state, &ws.neighbours.pairs, frames.count);
             write_summary(&out, &summary).map_err(io)?;
         }
         progress.set_position((1000.0 * state.time / end) as u64);
@@ -285,20 +277,7 @@ pub fn run(
         ));
     };
     progress.finish_and_clear();
-    fill_summary(
-        &mut summary,
-        &state,
-        &ws.neighbours.pairs,
-        started,
-        iterations_sum,
-        ppe_seconds,
-        neighbour_seconds,
-        step_seconds,
-        mass0,
-        volume0,
-        &limits,
-        frames.count,
-    );
+    tally.fill(&mut summary, &state, &ws.neighbours.pairs, frames.count);
     match result {
         Ok(()) => {
             summary.finished = true;
@@ -315,47 +294,42 @@ pub fn run(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn fill_summary(
-    summary: &mut Summary,
-    s: &State<2>,
-    pairs: &PairList<2>,
+/// Running totals of a run, turned into the summary's figures.
+struct Tally {
     started: Instant,
-    iterations_sum: usize,
+    iterations: usize,
     ppe_seconds: f64,
     neighbour_seconds: f64,
     step_seconds: f64,
     mass0: f64,
     volume0: f64,
-    limits: &BTreeMap<&'static str, u64>,
-    frames: usize,
-) {
-    let steps = summary.steps.max(1) as f64;
-    summary.simulated_time_s = s.time;
-    summary.wall_time_s = started.elapsed().as_secs_f64();
-    summary.time_per_step_s = step_seconds / steps;
-    summary.particle_steps_per_s = if step_seconds > 0.0 {
-        s.particles.len() as f64 * steps / step_seconds
-    } else {
-        0.0
-    };
-    summary.ppe_iterations_mean = iterations_sum as f64 / steps;
-    summary.ppe_time_fraction = if step_seconds > 0.0 {
-        ppe_seconds / step_seconds
-    } else {
-        0.0
-    };
-    summary.neighbour_time_fraction = if step_seconds > 0.0 {
-        neighbour_seconds / step_seconds
-    } else {
-        0.0
-    };
-    summary.time_step.mean_s = s.time / steps;
-    summary.time_step.limited_by = limits.clone();
-    let (mass, volume) = fluid_totals(s, pairs);
-    summary.mass_error = (mass - mass0) / mass0;
-    summary.volume_error = (volume - volume0) / volume0;
-    summary.frames = frames;
+    limits: BTreeMap<&'static str, u64>,
+}
+
+impl Tally {
+    fn fill(&self, summary: &mut Summary, s: &State<2>, pairs: &PairList<2>, frames: usize) {
+        let steps = summary.steps.max(1) as f64;
+        let share = |seconds: f64| {
+            if self.step_seconds > 0.0 {
+                seconds / self.step_seconds
+            } else {
+                0.0
+            }
+        };
+        summary.simulated_time_s = s.time;
+        summary.wall_time_s = self.started.elapsed().as_secs_f64();
+        summary.time_per_step_s = self.step_seconds / steps;
+        summary.particle_steps_per_s = share(s.particles.len() as f64 * steps);
+        summary.ppe_iterations_mean = self.iterations as f64 / steps;
+        summary.ppe_time_fraction = share(self.ppe_seconds);
+        summary.neighbour_time_fraction = share(self.neighbour_seconds);
+        summary.time_step.mean_s = s.time / steps;
+        summary.time_step.limited_by = self.limits.clone();
+        let (mass, volume) = fluid_totals(s, pairs);
+        summary.mass_error = (mass - self.mass0) / self.mass0;
+        summary.volume_error = (volume - self.volume0) / self.volume0;
+        summary.frames = frames;
+    }
 }
 
 fn write_summary(out: &Path, summary: &Summary) -> std::io::Result<()> {

@@ -94,24 +94,18 @@ pub enum StepError {
 
 /// Stores particles in cell order, so that neighbours are close in memory.
 pub fn reorder<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>) -> Result<(), StepError> {
+    let (step, time) = (s.step, s.time);
+    let outside = |source| StepError::OutsideDomain { step, time, source };
     let p = &mut s.particles;
     ws.neighbours
         .rebuild(&p.position, &p.kind, &s.kernel)
-        .map_err(|source| StepError::OutsideDomain {
-            step: s.step,
-            time: s.time,
-            source,
-        })?;
+        .map_err(outside)?;
     let order = ws.neighbours.cell_order().to_vec();
     p.permute(&order);
     // The pair list refers to the old order.
     ws.neighbours
         .rebuild(&p.position, &p.kind, &s.kernel)
-        .map_err(|source| StepError::OutsideDomain {
-            step: s.step,
-            time: s.time,
-            source,
-        })?;
+        .map_err(outside)?;
     Ok(())
 }
 

@@ -174,11 +174,9 @@ impl Polyline {
                         radial * radial.dot(&self.normals[k]).signum()
                     }
                 };
-                let fluid_side = (p - foot).dot(&self.normals[k]) >= 0.0 || {
-                    // Near a vertex, use the mean normal of the segments meeting there.
-                    let vertex_normal = self.vertex_normal(foot);
-                    (p - foot).dot(&vertex_normal) >= 0.0
-                };
+                // At a vertex, the side is judged by the mean normal of the segments there.
+                let side_normal = if interior { self.normals[k] } else { self.vertex_normal(foot) };
+                let fluid_side = (p - foot).dot(&side_normal) >= 0.0;
                 best = Nearest {
                     distance: d,
                     foot,
