@@ -4,7 +4,7 @@
 
 use crate::case::{BuildReport, Case};
 use crate::neighbours::PairList;
-use crate::output::{PvdWriter, write_atomic, write_particles};
+use crate::output::{CsvWriter, PvdWriter, write_atomic, write_particles};
 use crate::particles::Kind;
 use crate::physics::free_surface;
 use crate::physics::timestep::Limit;
@@ -194,6 +194,18 @@ pub fn run(
         state.settings.dx,
     );
     let mut probes = Probes::create(&case.probe, &state, &out.join("probes")).map_err(io)?;
+    let mut step_log = CsvWriter::create(
+        &out.join("steps.csv"),
+        &[
+            "time_s",
+            "dt_s",
+            "dt_limit",
+            "ppe_iterations",
+            "ppe_residual",
+            "max_shift_dx",
+        ],
+    )
+    .map_err(io)?;
     let mut frames = Frames {
         pvd: PvdWriter::new(out.join("particles.pvd")),
         dir: out.join("particles"),
@@ -241,6 +253,16 @@ pub fn run(
             Err(e) => break Err(e),
         };
         summary.steps += 1;
+        step_log
+            .row(&[
+                state.time,
+                stats.dt,
+                stats.limit as u8 as f64,
+                stats.ppe.iterations as f64,
+                stats.ppe.relative_residual,
+                stats.max_shift_dx,
+            ])
+            .map_err(io)?;
         tally.iterations += stats.ppe.iterations;
         summary.ppe_iterations_max = summary.ppe_iterations_max.max(stats.ppe.iterations);
         summary.ppe_residual_max = summary.ppe_residual_max.max(stats.ppe.relative_residual);

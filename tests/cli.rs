@@ -60,6 +60,8 @@ fn a_run_writes_frames_probes_and_a_summary() {
     assert!(front.lines().count() > 3);
     let pressure = std::fs::read_to_string(out.join("probes/wall_pressure_z003.csv")).unwrap();
     assert!(pressure.starts_with("time_s,pressure_pa\n"));
+    let steps = std::fs::read_to_string(out.join("steps.csv")).unwrap();
+    assert!(steps.starts_with("time_s,dt_s,dt_limit,ppe_iterations,ppe_residual,max_shift_dx\n"));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["finished"], true);

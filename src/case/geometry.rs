@@ -175,7 +175,11 @@ impl Polyline {
                     }
                 };
                 // At a vertex, the side is judged by the mean normal of the segments there.
-                let side_normal = if interior { self.normals[k] } else { self.vertex_normal(foot) };
+                let side_normal = if interior {
+                    self.normals[k]
+                } else {
+                    self.vertex_normal(foot)
+                };
                 let fluid_side = (p - foot).dot(&side_normal) >= 0.0;
                 best = Nearest {
                     distance: d,

@@ -4,13 +4,15 @@
 use crate::particles::Kind;
 use crate::state::State;
 
+/// The constraint that set Δt (its number is the `dt_limit` column of `steps.csv`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
+#[repr(u8)]
 pub enum Limit {
-    Cfl,
-    Viscous,
-    BodyForce,
-    Cap,
+    Cfl = 0,
+    Viscous = 1,
+    BodyForce = 2,
+    Cap = 3,
 }
 
 impl Limit {
