@@ -48,6 +48,8 @@ pub struct Settings {
     pub free_surface_threshold: f64,
     /// Width of the band above the threshold where shifting is tangential only (0.2).
     pub shifting_band: f64,
+    /// Width of the PPE ramp above the threshold (0: off).
+    pub surface_ramp: f64,
     /// Compound shifting constant A (paper eq. 11: 2).
     pub shifting_a: f64,
     /// Compound shifting floor D0 in units of h² (paper: 0.01).

@@ -176,6 +176,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         dx,
         free_surface_threshold: case.free_surface.threshold,
         shifting_band: s.band,
+        surface_ramp: case.free_surface.ramp,
         shifting_a: s.a,
         shifting_d0_h2: s.d0,
         shifting_cap_dx: s.cap,

@@ -155,12 +155,16 @@ pub struct FreeSurfaceSettings {
     /// Threshold on ∇·r below which a particle is on the free surface (2D: 1.5).
     #[serde(default = "defaults::fs_threshold")]
     pub threshold: f64,
+    /// Width in ∇·r above the threshold of the PPE ramp (method-notes 16b); 0 turns it off.
+    #[serde(default)]
+    pub ramp: f64,
 }
 
 impl Default for FreeSurfaceSettings {
     fn default() -> Self {
         Self {
             threshold: defaults::fs_threshold(),
+            ramp: 0.0,
         }
     }
 }

@@ -32,6 +32,12 @@ pub fn check(c: &Case) -> Vec<String> {
             c.time.dt_min, c.time.dt_max
         ));
     }
+    if !(c.free_surface.ramp >= 0.0) {
+        p.push(format!(
+            "free_surface.ramp = {}: must be ≥ 0",
+            c.free_surface.ramp
+        ));
+    }
     if c.output.probe_interval < 0.0 {
         p.push(format!(
             "output.probe_interval = {}: must be ≥ 0",

@@ -268,7 +268,7 @@ impl<const D: usize> Ppe<D> {
         // With no Dirichlet row (closed or periodic flow) the pressure level is free.
         let pure_neumann = !self.row_kind.contains(&RowKind::Dirichlet);
         let eta2 = s.eta2();
-        let (threshold, band) = (s.settings.free_surface_threshold, s.settings.shifting_band);
+        let (threshold, band) = (s.settings.free_surface_threshold, s.settings.surface_ramp);
         let row_of = &self.row_of;
         let wall_gradient = &self.wall_gradient;
         let divergence = &self.divergence;
