@@ -10,7 +10,7 @@ use std::path::Path;
 const NU: f64 = 0.01;
 
 struct Run {
-    /// (t, U_max) samples.
+    /// (t, amplitude of the Taylor–Green mode) samples.
     decay: Vec<(f64, f64)>,
     /// Largest L∞ error over U_max(t), and the L1 error (mean |u − u_exact|) at the end.
     linf: f64,
@@ -34,16 +34,21 @@ fn simulate(dx: f64, end: f64) -> Result<Run> {
         sim.advance_to(t)?;
         let p = &sim.state.particles;
         let u_exact = (-8.0 * std::f64::consts::PI.powi(2) * NU * t).exp();
-        let (mut u_max, mut err_max, mut err_sum, mut n) = (0.0f64, 0.0f64, 0.0, 0usize);
+        let (mut err_max, mut err_sum, mut n) = (0.0f64, 0.0, 0usize);
+        // Amplitude of the Taylor–Green mode in the particle velocities (least squares against
+        // the unit-amplitude shape): the U_max of the fitted field, free of single-particle noise.
+        let (mut projection, mut norm) = (0.0, 0.0);
         for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid) {
             let e = analytic::taylor_green(p.position[i][0], p.position[i][1], t, 1.0, NU);
+            let shape = analytic::taylor_green(p.position[i][0], p.position[i][1], 0.0, 1.0, NU);
             let du = ((p.velocity[i][0] - e[0]).powi(2) + (p.velocity[i][1] - e[1]).powi(2)).sqrt();
-            u_max = u_max.max(p.velocity[i].norm());
+            projection += p.velocity[i][0] * shape[0] + p.velocity[i][1] * shape[1];
+            norm += shape[0] * shape[0] + shape[1] * shape[1];
             err_max = err_max.max(du);
             err_sum += du;
             n += 1;
         }
-        run.decay.push((t, u_max));
+        run.decay.push((t, projection / norm));
         run.linf = run.linf.max(err_max / u_exact);
         run.l1_end = err_sum / n as f64;
     }
@@ -76,7 +81,7 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let measured = if fast { &fine } else { &coarse };
     let rate = fitted_rate(&measured.decay);
     r.below(
-        format!("decay rate {rate:.5} vs b = {b:.5}: relative error"),
+        format!("decay rate of the mode amplitude {rate:.5} vs b = {b:.5}: relative error"),
         ((rate - b) / b).abs(),
         0.03,
     );
@@ -92,18 +97,22 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
             (t, (b * t).exp())
         })
         .collect();
-    let fig = Figure::new("Taylor-Green vortex, Re = 100", "t (s)", "U_max (m/s)")
-        .add(
-            format!("ISPH dx = 1/{:.0}", 1.0 / coarse_dx),
-            coarse.decay.clone(),
-            Style::Points,
-        )
-        .add(
-            format!("ISPH dx = 1/{:.0}", 1.0 / fine_dx),
-            fine.decay.clone(),
-            Style::Points,
-        )
-        .add("exact exp(bt)", exact, Style::Line);
+    let fig = Figure::new(
+        "Taylor-Green vortex, Re = 100",
+        "t (s)",
+        "mode amplitude U(t) (m/s)",
+    )
+    .add(
+        format!("ISPH dx = 1/{:.0}", 1.0 / coarse_dx),
+        coarse.decay.clone(),
+        Style::Points,
+    )
+    .add(
+        format!("ISPH dx = 1/{:.0}", 1.0 / fine_dx),
+        fine.decay.clone(),
+        Style::Points,
+    )
+    .add("exact exp(bt)", exact, Style::Line);
     save_png(&fig, &out.join("taylor_green_decay.png"))?;
     r.files.push("taylor_green_decay.png".into());
     Ok(r)
