@@ -32,7 +32,7 @@ pub fn check(c: &Case) -> Vec<String> {
             c.time.dt_min, c.time.dt_max
         ));
     }
-    if !(c.free_surface.ramp >= 0.0) {
+    if c.free_surface.ramp.is_nan() || c.free_surface.ramp < 0.0 {
         p.push(format!(
             "free_surface.ramp = {}: must be ≥ 0",
             c.free_surface.ramp
