@@ -23,11 +23,8 @@ fn water_stays_at_rest_between_45_degree_walls() {
         .clone()
         .map(|i| p.velocity[i].norm())
         .fold(0.0, f64::max);
-    let depth = 0.5;
-    assert!(
-        u_max < 1e-3 * (9.81 * depth as f64).sqrt(),
-        "max |u| = {u_max}"
-    );
+    let depth: f64 = 0.5;
+    assert!(u_max < 1e-3 * (9.81 * depth).sqrt(), "max |u| = {u_max}");
     // Bottom pressure is hydrostatic to 1 % of ρgH.
     let bottom =
         fluid.filter(|&i| p.position[i][1] < 0.011 && (p.position[i][0] - 0.5).abs() < 0.2);
