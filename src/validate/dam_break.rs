@@ -93,7 +93,7 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let ritter_line: Vec<(f64, f64)> = (0..=20)
         .map(|k| {
             let tt = 3.0 * k as f64 / 20.0;
-            (tt, (1.0 + 2.0 * tt / 2f64.sqrt()).min(4.0))
+            (tt, (1.0 + 2.0 * tt).min(4.0))
         })
         .collect();
     let fig = Figure::new(
@@ -103,7 +103,7 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     )
     .add("ISPH front", dimensionless, Style::Points)
     .add(
-        "Ritter bound Z = 1 + sqrt(2) T (to the wall)",
+        "Ritter bound Z = 1 + 2T (to the wall)",
         ritter_line,
         Style::Dashed,
     );

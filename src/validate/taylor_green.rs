@@ -76,10 +76,34 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
         (1.0 / 50.0, 1.0 / 100.0, 2.0)
     };
     let coarse = simulate(coarse_dx, end)?;
-    let fine = simulate(fine_dx, end)?;
     let b = -8.0 * std::f64::consts::PI.powi(2) * NU;
-    let measured = if fast { &fine } else { &coarse };
-    let rate = fitted_rate(&measured.decay);
+    let rate = fitted_rate(&coarse.decay);
+    let fine = match simulate(fine_dx, end) {
+        Ok(fine) => fine,
+        Err(e) => {
+            // An unstable fine run is a result to report, not a reason to hide the others.
+            r.holds(
+                format!("run at dx = 1/{:.0} reaches t = {end}: {e}", 1.0 / fine_dx),
+                false,
+                "completes",
+            );
+            Run {
+                decay: Vec::new(),
+                linf: f64::NAN,
+                l1_end: f64::NAN,
+            }
+        }
+    };
+    let measured = if fast && fine.linf.is_finite() {
+        &fine
+    } else {
+        &coarse
+    };
+    let rate = if fast && fine.linf.is_finite() {
+        fitted_rate(&fine.decay)
+    } else {
+        rate
+    };
     r.below(
         format!("decay rate of the mode amplitude {rate:.5} vs b = {b:.5}: relative error"),
         ((rate - b) / b).abs(),
