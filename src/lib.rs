@@ -1,5 +1,36 @@
 //! isph: multi-phase incompressible SPH for landslide-generated tsunamis, after Xenakis, Lind,
 //! Stansby & Rogers (2017), Proc. R. Soc. A 473:20160674.
+//!
+//! A case is plain data; building turns it into particles; `step` advances them:
+//!
+//! ```
+//! let text = r#"
+//!     name = "column"
+//!     [particles]
+//!     dx = 0.01
+//!     [time]
+//!     end = 0.01
+//!     [materials.water]
+//!     density = 1000.0
+//!     viscosity = 1.0e-3
+//!     [[fluid]]
+//!     material = "water"
+//!     shape = "rectangle"
+//!     min = [0.0, 0.0]
+//!     max = [0.1, 0.1]
+//!     [[wall]]
+//!     name = "tank"
+//!     points = [[0.0, 0.3], [0.0, 0.0], [0.3, 0.0], [0.3, 0.3]]
+//!     fluid_side = "left"
+//! "#;
+//! let case = isph::case::parse(text, "example", &["time.end=0.02".to_string()]).unwrap();
+//! let (mut state, report) = isph::case::build(&case).unwrap();
+//! assert_eq!(report.fluid, 100);
+//! let mut workspace = isph::step::Workspace::new(&state).unwrap();
+//! isph::step::reorder(&mut state, &mut workspace).unwrap();
+//! let stats = isph::step::step(&mut state, &mut workspace, case.time.end).unwrap();
+//! assert!(stats.dt > 0.0 && state.time == stats.dt);
+//! ```
 
 pub mod bench;
 pub mod case;
