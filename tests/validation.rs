@@ -39,15 +39,9 @@ fn dam_break_front_is_monotone_bounded_and_volume_is_kept() {
     assert!(check("dam_break").passed());
 }
 
-/// The decay rate is right; the L∞ error (5 %) and the coarse/fine L1 ratio (1.5) are not met
-/// yet: they are reported with their values in docs/validation.md rather than loosened here.
+/// With the case's shifting A = 6 (the paper's A = 2 is not stable for this flow here; see
+/// cases/taylor_green.toml and docs/validation.md).
 #[test]
-fn taylor_green_decays_at_the_viscous_rate() {
-    let report = check("taylor_green");
-    let rate = report
-        .metrics
-        .iter()
-        .find(|m| m.name.starts_with("decay rate"))
-        .expect("metric present");
-    assert!(rate.passed, "{rate:?}");
+fn taylor_green_decays_at_the_viscous_rate_and_converges() {
+    assert!(check("taylor_green").passed());
 }
