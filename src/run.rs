@@ -7,6 +7,7 @@ use crate::neighbours::PairList;
 use crate::output::{CsvWriter, PvdWriter, write_atomic, write_particles};
 use crate::particles::Kind;
 use crate::physics::free_surface;
+use crate::physics::pressure::mean_interior_volume_fraction;
 use crate::physics::timestep::Limit;
 use crate::probes::Probes;
 use crate::state::State;
@@ -80,36 +81,14 @@ pub struct Summary {
     pub frames: usize,
 }
 
-/// Total fluid mass, and the mean kernel volume fraction Σ_j V_j W_ij (self included) of interior
-/// fluid particles: 1 for an uncompressed lattice, so its drift measures volume loss.
+/// Total fluid mass, and the mean kernel volume fraction of interior fluid particles.
 fn fluid_totals(s: &State<2>, pairs: &PairList<2>) -> (f64, f64) {
     let p = &s.particles;
-    let w0 = s.kernel.w(0.0);
-    let (mut mass, mut fraction, mut count) = (0.0, 0.0, 0usize);
-    for i in 0..p.len() {
-        if p.kind[i] != Kind::Fluid {
-            continue;
-        }
-        mass += p.mass(i);
-        if !p.free_surface[i]
-            && p.div_position[i] > s.settings.free_surface_threshold + s.settings.shifting_band
-        {
-            let sum: f64 = pairs
-                .range(i)
-                .map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k])
-                .sum();
-            fraction += sum + p.volume[i] * w0;
-            count += 1;
-        }
-    }
-    (
-        mass,
-        if count > 0 {
-            fraction / count as f64
-        } else {
-            1.0
-        },
-    )
+    let mass = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .map(|i| p.mass(i))
+        .sum();
+    (mass, mean_interior_volume_fraction(s, pairs))
 }
 
 /// Prepares the output folder: refuses a non-empty one unless forced.

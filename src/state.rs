@@ -62,6 +62,8 @@ pub struct Settings {
     pub shifting_enabled: bool,
     /// η² in units of h² in the Laplacians (0.01).
     pub eta2_h2: f64,
+    /// Relaxation of the density-invariant PPE source (0: divergence-free only, as the paper).
+    pub density_relaxation: f64,
     /// PPE relative tolerance and iteration cap.
     pub ppe_tolerance: f64,
     pub ppe_max_iterations: usize,

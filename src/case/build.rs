@@ -185,6 +185,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         shifting_enabled: s.enabled,
         eta2_h2: 0.01,
         ppe_tolerance: case.solver.tolerance,
+        density_relaxation: case.solver.density_relaxation,
         ppe_max_iterations: case.solver.max_iterations,
         cfl: t.cfl,
         viscous_number: t.viscous_number,

@@ -100,6 +100,10 @@ pub struct SolverSettings {
     pub tolerance: f64,
     #[serde(default = "defaults::max_iterations")]
     pub max_iterations: usize,
+    /// Relaxation of a density-invariant PPE source, per step (0: off, the paper's
+    /// divergence-free projection).
+    #[serde(default)]
+    pub density_relaxation: f64,
 }
 
 impl Default for SolverSettings {
@@ -107,6 +111,7 @@ impl Default for SolverSettings {
         Self {
             tolerance: defaults::tolerance(),
             max_iterations: defaults::max_iterations(),
+            density_relaxation: 0.0,
         }
     }
 }

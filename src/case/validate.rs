@@ -44,6 +44,12 @@ pub fn check(c: &Case) -> Vec<String> {
             c.output.probe_interval
         ));
     }
+    if !(0.0..=1.0).contains(&c.solver.density_relaxation) {
+        p.push(format!(
+            "solver.density_relaxation = {}: must be in [0, 1]",
+            c.solver.density_relaxation
+        ));
+    }
     if c.solver.max_iterations == 0 {
         p.push("solver.max_iterations = 0: must be at least 1".into());
     }

@@ -57,6 +57,38 @@ pub struct PpeStats {
     pub pure_neumann: bool,
 }
 
+/// Kernel volume fraction V_i W(0) + Σ_j V_j W_ij over filled neighbours: 1 on an undisturbed
+/// lattice, above 1 where particles are compressed.
+pub fn volume_fraction<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    i: usize,
+    w0: f64,
+) -> f64 {
+    p.volume[i] * w0
+        + pairs
+            .range(i)
+            .filter(|&k| fills(p, pairs.neighbour[k] as usize))
+            .map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k])
+            .sum::<f64>()
+}
+
+/// Mean kernel volume fraction of interior fluid particles (∇·r above the shifting band): 1 on
+/// an undisturbed lattice, so its drift measures compression or expansion.
+pub fn mean_interior_volume_fraction<const D: usize>(s: &State<D>, pairs: &PairList<D>) -> f64 {
+    let p = &s.particles;
+    let (w0, limit) = (
+        s.kernel.w(0.0),
+        s.settings.free_surface_threshold + s.settings.shifting_band,
+    );
+    let (sum, count) = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid && !p.free_surface[i] && p.div_position[i] > limit)
+        .fold((0.0, 0usize), |(sum, n), i| {
+            (sum + volume_fraction(p, pairs, i, w0), n + 1)
+        });
+    if count > 0 { sum / count as f64 } else { 1.0 }
+}
+
 /// Relative size of the diagonal shift that makes a pure Neumann PPE solvable.
 pub const NEUMANN_REGULARISATION: f64 = 1e-6;
 
@@ -269,6 +301,8 @@ impl<const D: usize> Ppe<D> {
         let pure_neumann = !self.row_kind.contains(&RowKind::Dirichlet);
         let eta2 = s.eta2();
         let (threshold, band) = (s.settings.free_surface_threshold, s.settings.surface_ramp);
+        let relaxation = s.settings.density_relaxation;
+        let (interior_band, w0) = (s.settings.shifting_band, s.kernel.w(0.0));
         let row_of = &self.row_of;
         let wall_gradient = &self.wall_gradient;
         let divergence = &self.divergence;
@@ -288,6 +322,11 @@ impl<const D: usize> Ppe<D> {
             }
             let mut diag = 0.0;
             let mut rhs = -divergence[i] / dt;
+            if relaxation > 0.0 && p.div_position[i] >= threshold + interior_band {
+                // Density-invariant source (beyond the paper, off by default): drive the kernel
+                // volume fraction Σ V_j W_ij of interior particles back toward 1.
+                rhs += relaxation * (volume_fraction(p, pairs, i, w0) - 1.0) / (dt * dt);
+            }
             // Shao & Lo coefficients a_ij ≥ 0 and their first moment B_i = Σ a_ij r_ij, which
             // is non-zero where the support is truncated (free surface).
             let mut moment = Vector::<D>::zero();

@@ -4,7 +4,7 @@
 
 use super::{Report, Sim, load_case};
 use crate::output::write_table;
-use crate::particles::Kind;
+use crate::physics::pressure::mean_interior_volume_fraction;
 use crate::plot::{Figure, Style, save_png};
 use crate::probes::front;
 use anyhow::Result;
@@ -12,24 +12,8 @@ use std::path::Path;
 
 const A: f64 = 0.146;
 
-/// Mean kernel volume fraction Σ_j V_j W_ij (self included) over interior fluid particles.
 fn volume_fraction(sim: &Sim) -> f64 {
-    let (p, pairs, s) = (&sim.state.particles, &sim.ws.neighbours.pairs, &sim.state);
-    let w0 = s.kernel.w(0.0);
-    let (mut sum, mut n) = (0.0, 0usize);
-    for i in 0..p.len() {
-        if p.kind[i] == Kind::Fluid
-            && p.div_position[i] > s.settings.free_surface_threshold + s.settings.shifting_band
-        {
-            sum += pairs
-                .range(i)
-                .map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k])
-                .sum::<f64>()
-                + p.volume[i] * w0;
-            n += 1;
-        }
-    }
-    sum / n.max(1) as f64
+    mean_interior_volume_fraction(&sim.state, &sim.ws.neighbours.pairs)
 }
 
 pub fn run(out: &Path, fast: bool) -> Result<Report> {
