@@ -149,11 +149,6 @@ impl<const D: usize> Matrix<D> {
             std::array::from_fn(|c| self.0[r][c] + o.0[r][c])
         }))
     }
-    pub fn transpose(&self) -> Self {
-        Matrix(std::array::from_fn(|r| {
-            std::array::from_fn(|c| self.0[c][r])
-        }))
-    }
     pub fn determinant(&self) -> f64 {
         let m = &self.0;
         match D {

@@ -40,10 +40,6 @@ impl CsvWriter {
         self.file.write_all(self.line.as_bytes())?;
         self.file.flush()
     }
-
-    pub fn columns(&self) -> usize {
-        self.columns
-    }
 }
 
 /// Writes a whole table atomically.

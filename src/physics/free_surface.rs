@@ -17,10 +17,6 @@ pub const MIN_NEIGHBOURS: usize = 8;
 /// first fluid layer would occupy in front of it (dx/2 off the wall surface).
 pub const WET_DISTANCE_DX: f64 = 0.75;
 
-/// The usual threshold on ∇·r: 1.5 in 2D (a flat surface row gives 1.22, the row below 1.74),
-/// 2.4 in 3D (1.94 / 2.72) for the quintic kernel with h = 1.3 dx.
-pub fn default_threshold(dimension: usize) -> f64 {
-    if dimension == 3 { 2.4 } else { 1.5 }
 }
 
 /// Whether neighbour j counts as filled space: fluid, or a wet wall or dummy. Every corrected
