@@ -17,8 +17,6 @@ pub const MIN_NEIGHBOURS: usize = 8;
 /// first fluid layer would occupy in front of it (dx/2 off the wall surface).
 pub const WET_DISTANCE_DX: f64 = 0.75;
 
-}
-
 /// Whether neighbour j counts as filled space: fluid, or a wet wall or dummy. Every corrected
 /// kernel sum (∇·r, L_i, gradients, the PPE) runs over this set, so that they stay exact for
 /// linear fields at a contact line.
