@@ -73,6 +73,26 @@ pub fn volume_fraction<const D: usize>(
             .sum::<f64>()
 }
 
+/// The kernel volume fraction of a particle inside an undisturbed square lattice of spacing dx
+/// (0.99995 for h = 1.3 dx in 2D): the rest state the density-invariant source aims for.
+pub fn lattice_volume_fraction<const D: usize>(kernel: &crate::kernel::Quintic<D>, dx: f64) -> f64 {
+    let reach = (kernel.support() / dx).ceil() as i64;
+    let side = (2 * reach + 1) as usize;
+    (0..side.pow(D as u32))
+        .map(|k| {
+            let mut rem = k;
+            let r2: f64 = (0..D)
+                .map(|_| {
+                    let c = (rem % side) as i64 - reach;
+                    rem /= side;
+                    (c as f64 * dx).powi(2)
+                })
+                .sum();
+            dx.powi(D as i32) * kernel.w(r2.sqrt())
+        })
+        .sum()
+}
+
 /// Mean kernel volume fraction of interior fluid particles (∇·r above the shifting band): 1 on
 /// an undisturbed lattice, so its drift measures compression or expansion.
 pub fn mean_interior_volume_fraction<const D: usize>(s: &State<D>, pairs: &PairList<D>) -> f64 {
@@ -303,6 +323,7 @@ impl<const D: usize> Ppe<D> {
         let (threshold, band) = (s.settings.free_surface_threshold, s.settings.surface_ramp);
         let relaxation = s.settings.density_relaxation;
         let (interior_band, w0) = (s.settings.shifting_band, s.kernel.w(0.0));
+        let reference_fraction = lattice_volume_fraction(&s.kernel, s.settings.dx);
         let row_of = &self.row_of;
         let wall_gradient = &self.wall_gradient;
         let divergence = &self.divergence;
@@ -325,7 +346,8 @@ impl<const D: usize> Ppe<D> {
             if relaxation > 0.0 && p.div_position[i] >= threshold + interior_band {
                 // Density-invariant source (beyond the paper, off by default): drive the kernel
                 // volume fraction Σ V_j W_ij of interior particles back toward 1.
-                rhs += relaxation * (volume_fraction(p, pairs, i, w0) - 1.0) / (dt * dt);
+                rhs += relaxation * (volume_fraction(p, pairs, i, w0) - reference_fraction)
+                    / (dt * dt);
             }
             // Shao & Lo coefficients a_ij ≥ 0 and their first moment B_i = Σ a_ij r_ij, which
             // is non-zero where the support is truncated (free surface).
