@@ -6,7 +6,12 @@ use crate::particles::{Kind, Particles};
 use crate::vector::Vector;
 use rayon::prelude::*;
 
-pub fn predictor<const D: usize>(p: &mut Particles<D>, domain: &Domain<D>, dt: f64) {
+/// Sets each fluid particle's position to `new(i, position, velocity)`, wrapped into the domain.
+fn move_fluid<const D: usize>(
+    p: &mut Particles<D>,
+    domain: &Domain<D>,
+    new: impl Fn(usize, Vector<D>, Vector<D>) -> Vector<D> + Sync,
+) {
     let kind = &p.kind;
     p.position
         .par_iter_mut()
@@ -14,10 +19,14 @@ pub fn predictor<const D: usize>(p: &mut Particles<D>, domain: &Domain<D>, dt: f
         .enumerate()
         .for_each(|(i, (x, u))| {
             if kind[i] == Kind::Fluid {
-                *x += *u * dt;
+                *x = new(i, *x, *u);
                 domain.wrap(x);
             }
         });
+}
+
+pub fn predictor<const D: usize>(p: &mut Particles<D>, domain: &Domain<D>, dt: f64) {
+    move_fluid(p, domain, |_, x, u| x + u * dt);
 }
 
 /// Centred update from the start-of-step positions and velocities.
@@ -28,15 +37,7 @@ pub fn centred<const D: usize>(
     velocity_old: &[Vector<D>],
     dt: f64,
 ) {
-    let kind = &p.kind;
-    p.position
-        .par_iter_mut()
-        .zip(&p.velocity)
-        .enumerate()
-        .for_each(|(i, (x, u))| {
-            if kind[i] == Kind::Fluid {
-                *x = position_old[i] + (velocity_old[i] + *u) * (0.5 * dt);
-                domain.wrap(x);
-            }
-        });
+    move_fluid(p, domain, |i, _, u| {
+        position_old[i] + (velocity_old[i] + u) * (0.5 * dt)
+    });
 }
