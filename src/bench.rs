@@ -2,7 +2,7 @@
 //! shared machine are noisy; compare versions by running both in one session.
 
 use crate::case;
-use crate::step::{self, Workspace};
+use crate::simulation::Simulation;
 use anyhow::Result;
 use std::path::Path;
 use std::time::Instant;
@@ -29,19 +29,18 @@ pub fn dam_break(across: usize, time: f64) -> Result<BenchRow> {
         &path,
         &[format!("particles.dx={dx}"), format!("time.end={time}")],
     )?;
-    let (mut s, _) = case::build(&c).map_err(anyhow::Error::msg)?;
-    let mut ws = Workspace::new(&s).map_err(anyhow::Error::msg)?;
-    step::reorder(&mut s, &mut ws)?;
+    let mut sim = Simulation::from_case(&c).map_err(anyhow::Error::msg)?;
     let (mut ppe, mut neighbours, mut iterations) = (0.0, 0.0, 0usize);
     let started = Instant::now();
-    while s.time < time * (1.0 - 1e-12) {
-        let remaining = time - s.time;
-        let st = step::step(&mut s, &mut ws, remaining)?;
+    while sim.state.time < time * (1.0 - 1e-12) {
+        let remaining = time - sim.state.time;
+        let st = sim.step(remaining)?;
         ppe += st.seconds.pressure;
         neighbours += st.seconds.neighbours;
         iterations += st.ppe.iterations;
     }
     let seconds = started.elapsed().as_secs_f64();
+    let s = &sim.state;
     let steps = s.step;
     Ok(BenchRow {
         particles_across: across,

@@ -24,12 +24,11 @@
 //!     fluid_side = "left"
 //! "#;
 //! let case = isph::case::parse(text, "example", &["time.end=0.02".to_string()]).unwrap();
-//! let (mut state, report) = isph::case::build(&case).unwrap();
+//! let (state, report) = isph::case::build(&case).unwrap();
 //! assert_eq!(report.fluid, 100);
-//! let mut workspace = isph::step::Workspace::new(&state).unwrap();
-//! isph::step::reorder(&mut state, &mut workspace).unwrap();
-//! let stats = isph::step::step(&mut state, &mut workspace, case.time.end).unwrap();
-//! assert!(stats.dt > 0.0 && state.time == stats.dt);
+//! let mut sim = isph::simulation::Simulation::new(state).unwrap();
+//! let stats = sim.step(case.time.end).unwrap();
+//! assert!(stats.dt > 0.0 && sim.state.time == stats.dt);
 //! ```
 
 pub mod bench;
@@ -43,6 +42,7 @@ pub mod physics;
 pub mod plot;
 pub mod probes;
 pub mod run;
+pub mod simulation;
 pub mod state;
 pub mod step;
 pub mod validate;

@@ -6,12 +6,12 @@ use crate::case::{BuildReport, Case};
 use crate::neighbours::PairList;
 use crate::output::{CsvWriter, PvdWriter, write_atomic, write_particles};
 use crate::particles::Kind;
-use crate::physics::free_surface;
 use crate::physics::pressure::mean_interior_volume_fraction;
 use crate::physics::timestep::Limit;
 use crate::probes::Probes;
+use crate::simulation::Simulation;
 use crate::state::State;
-use crate::step::{self, StepError, Workspace};
+use crate::step::StepError;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -134,7 +134,7 @@ impl Frames {
 /// Runs a built case to its end time, writing everything under `opts.out`.
 pub fn run(
     case: &Case,
-    mut state: State<2>,
+    state: State<2>,
     report: BuildReport,
     opts: &RunOptions,
 ) -> Result<Summary, RunError> {
@@ -160,19 +160,8 @@ pub fn run(
     };
     write_summary(&out, &summary).map_err(io)?;
 
-    let mut ws = Workspace::new(&state).map_err(RunError::Setup)?;
-    step::reorder(&mut state, &mut ws).map_err(|source| RunError::Step {
-        source,
-        out: out.clone(),
-    })?;
-    let threshold = state.settings.free_surface_threshold;
-    free_surface::detect(
-        &mut state.particles,
-        &ws.neighbours.pairs,
-        threshold,
-        state.settings.dx,
-    );
-    let mut probes = Probes::create(&case.probe, &state, &out.join("probes")).map_err(io)?;
+    let mut sim = Simulation::new(state).map_err(RunError::Setup)?;
+    let mut probes = Probes::create(&case.probe, &sim.state, &out.join("probes")).map_err(io)?;
     let mut step_log = CsvWriter::create(
         &out.join("steps.csv"),
         &[
@@ -191,12 +180,12 @@ pub fn run(
         count: 0,
     };
     if case.output.frames {
-        frames.write(&state, "frame").map_err(io)?;
+        frames.write(&sim.state, "frame").map_err(io)?;
     }
-    probes.sample(&state).map_err(io)?;
-    probes.sample_profiles(&state).map_err(io)?;
+    probes.sample(&sim.state).map_err(io)?;
+    probes.sample_profiles(&sim.state).map_err(io)?;
 
-    let (mass0, volume0) = fluid_totals(&state, &ws.neighbours.pairs);
+    let (mass0, volume0) = fluid_totals(&sim.state, &sim.ws.neighbours.pairs);
     let mut tally = Tally {
         started: Instant::now(),
         iterations: 0,
@@ -223,18 +212,18 @@ pub fn run(
     let end = case.time.end;
 
     let result = loop {
-        if state.time >= end * (1.0 - 1e-12) {
+        if sim.state.time >= end * (1.0 - 1e-12) {
             break Ok(());
         }
-        let remaining = end - state.time;
-        let stats = match step::step(&mut state, &mut ws, remaining) {
+        let remaining = end - sim.state.time;
+        let stats = match sim.step(remaining) {
             Ok(s) => s,
             Err(e) => break Err(e),
         };
         summary.steps += 1;
         step_log
             .row(&[
-                state.time,
+                sim.state.time,
                 stats.dt,
                 stats.limit as u8 as f64,
                 stats.ppe.iterations as f64,
@@ -253,32 +242,42 @@ pub fn run(
         h.max_s = h.max_s.max(stats.dt);
         *tally.limits.entry(stats.limit.name()).or_default() += 1;
 
-        if state.time >= next_probe - 1e-12 {
-            probes.sample(&state).map_err(io)?;
-            next_probe = state.time + case.output.probe_interval;
+        if sim.state.time >= next_probe - 1e-12 {
+            probes.sample(&sim.state).map_err(io)?;
+            next_probe = sim.state.time + case.output.probe_interval;
         }
-        probes.sample_profiles(&state).map_err(io)?;
-        if case.output.frames && state.time >= next_frame - 1e-12 {
-            frames.write(&state, "frame").map_err(io)?;
+        probes.sample_profiles(&sim.state).map_err(io)?;
+        if case.output.frames && sim.state.time >= next_frame - 1e-12 {
+            frames.write(&sim.state, "frame").map_err(io)?;
             next_frame += case.output.interval;
-            while next_frame <= state.time {
+            while next_frame <= sim.state.time {
                 next_frame += case.output.interval;
             }
-            tally.fill(&mut summary, &state, &ws.neighbours.pairs, frames.count);
+            tally.fill(
+                &mut summary,
+                &sim.state,
+                &sim.ws.neighbours.pairs,
+                frames.count,
+            );
             write_summary(&out, &summary).map_err(io)?;
         }
-        progress.set_position((1000.0 * state.time / end) as u64);
+        progress.set_position((1000.0 * sim.state.time / end) as u64);
         progress.set_message(format!(
             "{:.4} s  step {}  dt {:.2e} ({})  PPE {} it",
-            state.time,
-            state.step,
+            sim.state.time,
+            sim.state.step,
             stats.dt,
             stats.limit.name(),
             stats.ppe.iterations
         ));
     };
     progress.finish_and_clear();
-    tally.fill(&mut summary, &state, &ws.neighbours.pairs, frames.count);
+    tally.fill(
+        &mut summary,
+        &sim.state,
+        &sim.ws.neighbours.pairs,
+        frames.count,
+    );
     match result {
         Ok(()) => {
             summary.finished = true;
@@ -286,8 +285,8 @@ pub fn run(
             Ok(summary)
         }
         Err(source) => {
-            // Keep the failing state for inspection next to the last good frame.
-            let _ = frames.write(&state, "failed");
+            // Keep the failing sim.state for inspection next to the last good frame.
+            let _ = frames.write(&sim.state, "failed");
             summary.error = Some(source.to_string());
             write_summary(&out, &summary).map_err(io)?;
             Err(RunError::Step { source, out })

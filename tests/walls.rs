@@ -3,21 +3,16 @@
 
 use isph::case;
 use isph::particles::Kind;
-use isph::step::{self, Workspace};
+use isph::simulation::Simulation;
 use std::path::Path;
 
 #[test]
 fn water_stays_at_rest_between_45_degree_walls() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/sloped_tank.toml");
     let c = case::load(&path, &[]).unwrap();
-    let (mut s, _) = case::build(&c).unwrap();
-    let mut ws = Workspace::new(&s).unwrap();
-    step::reorder(&mut s, &mut ws).unwrap();
-    while s.time < 1.0 - 1e-12 {
-        let remaining = 1.0 - s.time;
-        step::step(&mut s, &mut ws, remaining).unwrap();
-    }
-    let p = &s.particles;
+    let mut sim = Simulation::from_case(&c).unwrap();
+    sim.advance_to(1.0).unwrap();
+    let p = &sim.state.particles;
     let fluid = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid);
     let u_max = fluid
         .clone()

@@ -1,9 +1,10 @@
 //! Start-up of Poiseuille and Couette flow between plates (method-notes §3.1–3.2), at two
 //! resolutions: profile errors against the series solutions, and convergence.
 
-use super::{Report, Sim, analytic, load_case};
+use super::{Report, analytic, load_case, prepare};
 use crate::plot::{Figure, Style, save_png};
 use crate::probes::velocity_at;
+use crate::simulation::Simulation;
 use crate::vector::Vector;
 use anyhow::Result;
 use std::path::Path;
@@ -25,7 +26,7 @@ fn exact(flow: Flow, y: f64, t: f64) -> f64 {
 }
 
 /// Relative L2 error of u_x over interior points of the mid-channel line, and the profile.
-fn profile_error(sim: &Sim, flow: Flow) -> (f64, Vec<(f64, f64)>) {
+fn profile_error(sim: &Simulation<2>, flow: Flow) -> (f64, Vec<(f64, f64)>) {
     let x = 0.5 * (sim.state.domain.min[0] + sim.state.domain.max[0]);
     let (mut num, mut den, mut points) = (0.0, 0.0, Vec::new());
     for k in 1..40 {
@@ -62,7 +63,7 @@ pub fn run(flow: Flow, out: &Path, fast: bool) -> Result<Report> {
             file,
             &[format!("particles.dx={dx}"), "shifting.enabled=true".into()],
         )?;
-        let mut sim = Sim::new(&case)?;
+        let mut sim = prepare(&case)?;
         let mut error = 0.0;
         for &t in times {
             sim.advance_to(t)?;

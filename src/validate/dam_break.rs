@@ -2,17 +2,18 @@
 //! T = t √(2g/a), with the checks the project can make on its own — a monotone front, an
 //! early speed below the Ritter shallow-water bound 2√(2ga), and volume conservation.
 
-use super::{Report, Sim, load_case};
+use super::{Report, load_case, prepare};
 use crate::output::write_table;
 use crate::physics::pressure::mean_interior_volume_fraction;
 use crate::plot::{Figure, Style, save_png};
 use crate::probes::front;
+use crate::simulation::Simulation;
 use anyhow::Result;
 use std::path::Path;
 
 const A: f64 = 0.146;
 
-fn volume_fraction(sim: &Sim) -> f64 {
+fn volume_fraction(sim: &Simulation<2>) -> f64 {
     mean_interior_volume_fraction(&sim.state, &sim.ws.neighbours.pairs)
 }
 
@@ -26,7 +27,7 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let g = case.physics.gravity[1].abs();
     let dx = case.particles.dx;
     let tank = 4.0 * A;
-    let mut sim = Sim::new(&case)?;
+    let mut sim = prepare(&case)?;
     let fraction0 = volume_fraction(&sim);
     let scale = (2.0 * g / A).sqrt();
     let interval = 0.005;

@@ -1,6 +1,6 @@
 //! Hydrostatic tank (method-notes §3.5): pressure, stillness, surface and free-surface flags.
 
-use super::{Report, Sim, load_case};
+use super::{Report, load_case, prepare};
 use crate::particles::Kind;
 use crate::plot::{Figure, Style, save_png};
 use anyhow::Result;
@@ -13,7 +13,7 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
         vec![]
     };
     let case = load_case("hydrostatic.toml", &sets)?;
-    let mut sim = Sim::new(&case)?;
+    let mut sim = prepare(&case)?;
     let (rho, g) = (
         case.materials["water"].density,
         case.physics.gravity[1].abs(),

@@ -10,8 +10,7 @@ mod operators;
 mod taylor_green;
 
 use crate::case::{self, Case};
-use crate::state::State;
-use crate::step::{self, Workspace};
+use crate::simulation::Simulation;
 use anyhow::{Context, Result};
 use std::path::Path;
 
@@ -130,31 +129,6 @@ fn load_case(file: &str, sets: &[String]) -> Result<Case> {
 }
 
 /// A built case ready to step.
-struct Sim {
-    state: State<2>,
-    ws: Workspace<2>,
-}
-
-impl Sim {
-    fn new(case: &Case) -> Result<Self> {
-        let (mut state, _) = case::build(case).map_err(anyhow::Error::msg)?;
-        let mut ws = Workspace::new(&state).map_err(anyhow::Error::msg)?;
-        step::reorder(&mut state, &mut ws)?;
-        let threshold = state.settings.free_surface_threshold;
-        crate::physics::free_surface::detect(
-            &mut state.particles,
-            &ws.neighbours.pairs,
-            threshold,
-            state.settings.dx,
-        );
-        Ok(Self { state, ws })
-    }
-    /// Steps until t reaches `t` exactly (the last step is shortened).
-    fn advance_to(&mut self, t: f64) -> Result<()> {
-        while self.state.time < t * (1.0 - 1e-12) {
-            let remaining = t - self.state.time;
-            step::step(&mut self.state, &mut self.ws, remaining)?;
-        }
-        Ok(())
-    }
+fn prepare(case: &Case) -> Result<Simulation<2>> {
+    Simulation::from_case(case).map_err(anyhow::Error::msg)
 }

@@ -1,7 +1,7 @@
 //! Taylor–Green vortex at Re = 100 (method-notes §3.4): decay rate, velocity error, and
 //! convergence between two resolutions.
 
-use super::{Report, Sim, analytic, load_case};
+use super::{Report, analytic, load_case, prepare};
 use crate::particles::Kind;
 use crate::plot::{Figure, Style, save_png};
 use anyhow::Result;
@@ -22,7 +22,7 @@ fn simulate(dx: f64, end: f64) -> Result<Run> {
         "taylor_green.toml",
         &[format!("particles.dx={dx}"), format!("time.end={end}")],
     )?;
-    let mut sim = Sim::new(&case)?;
+    let mut sim = prepare(&case)?;
     let mut run = Run {
         decay: Vec::new(),
         linf: 0.0,

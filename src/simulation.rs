@@ -1,0 +1,45 @@
+//! A state with its workspace, ready to step: the setup every driver (run loop, validations,
+//! benchmark, tests) needs, in one place.
+
+use crate::case::{self, Case};
+use crate::physics::free_surface;
+use crate::state::State;
+use crate::step::{self, StepError, StepStats, Workspace};
+
+pub struct Simulation<const D: usize> {
+    pub state: State<D>,
+    pub ws: Workspace<D>,
+}
+
+impl<const D: usize> Simulation<D> {
+    /// Sorts the particles into cell order and flags the initial free surface.
+    pub fn new(mut state: State<D>) -> Result<Self, String> {
+        let mut ws = Workspace::new(&state)?;
+        step::reorder(&mut state, &mut ws).map_err(|e| e.to_string())?;
+        let (threshold, dx) = (state.settings.free_surface_threshold, state.settings.dx);
+        free_surface::detect(&mut state.particles, &ws.neighbours.pairs, threshold, dx);
+        Ok(Self { state, ws })
+    }
+
+    /// One step of at most `max_dt`.
+    pub fn step(&mut self, max_dt: f64) -> Result<StepStats, StepError> {
+        step::step(&mut self.state, &mut self.ws, max_dt)
+    }
+
+    /// Steps until the time reaches `t` exactly (the last step is shortened).
+    pub fn advance_to(&mut self, t: f64) -> Result<(), StepError> {
+        while self.state.time < t * (1.0 - 1e-12) {
+            let remaining = t - self.state.time;
+            self.step(remaining)?;
+        }
+        Ok(())
+    }
+}
+
+impl Simulation<2> {
+    /// Builds a case and prepares it to step.
+    pub fn from_case(case: &Case) -> Result<Self, String> {
+        let (state, _) = case::build(case)?;
+        Self::new(state)
+    }
+}
