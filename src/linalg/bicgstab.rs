@@ -74,11 +74,15 @@ impl BiCgStab {
             w.clear();
             w.resize(n, 0.0);
         }
-        let diag = a.diagonal();
-        if let Some(row) = diag.iter().position(|&d| d == 0.0 || !d.is_finite()) {
+        a.diagonal_into(&mut self.inv_diag);
+        if let Some(row) = self
+            .inv_diag
+            .iter()
+            .position(|&d| d == 0.0 || !d.is_finite())
+        {
             return Err(SolveError::ZeroDiagonal { row });
         }
-        self.inv_diag = diag.iter().map(|d| 1.0 / d).collect();
+        self.inv_diag.par_iter_mut().for_each(|d| *d = 1.0 / *d);
 
         let b_norm = norm(b);
         if b_norm == 0.0 {

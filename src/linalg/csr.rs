@@ -35,15 +35,20 @@ impl CsrMatrix {
 
     /// The diagonal (zero where a row has no diagonal entry).
     pub fn diagonal(&self) -> Vec<f64> {
-        (0..self.rows())
-            .into_par_iter()
-            .map(|r| {
-                let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
-                (a..b)
-                    .find(|&k| self.col[k] as usize == r)
-                    .map_or(0.0, |k| self.val[k])
-            })
-            .collect()
+        let mut d = Vec::new();
+        self.diagonal_into(&mut d);
+        d
+    }
+
+    /// The diagonal, written into `out` (reusing its allocation).
+    pub fn diagonal_into(&self, out: &mut Vec<f64>) {
+        out.resize(self.rows(), 0.0);
+        out.par_iter_mut().enumerate().for_each(|(r, d)| {
+            let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
+            *d = (a..b)
+                .find(|&k| self.col[k] as usize == r)
+                .map_or(0.0, |k| self.val[k]);
+        });
     }
 
     /// Builds a matrix from dense rows (tests and small examples).

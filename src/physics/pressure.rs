@@ -44,6 +44,8 @@ pub struct Ppe<const D: usize> {
     wall_gradient: Vec<Vector<D>>,
     /// ∇·u* at each particle.
     pub divergence: Vec<f64>,
+    /// Wall particles with a fluid neighbour (kept to reuse its allocation).
+    has_fluid: Vec<bool>,
     solver: BiCgStab,
 }
 
@@ -288,7 +290,7 @@ impl<const D: usize> Ppe<D> {
         let n = p.len();
         let wall_velocity = |b: u16| s.wall_velocity(b);
         divergence(p, pairs, l, u_star, &wall_velocity, &mut self.divergence);
-        let mut has_fluid = Vec::new();
+        let mut has_fluid = std::mem::take(&mut self.has_fluid);
         wall_pressure_gradient(
             p,
             pairs,
@@ -316,6 +318,7 @@ impl<const D: usize> Ppe<D> {
             self.particle_of_row.push(i as u32);
             self.row_kind.push(kind);
         }
+        self.has_fluid = has_fluid;
         let rows = self.particle_of_row.len();
         // With no Dirichlet row (closed or periodic flow) the pressure level is free.
         let pure_neumann = !self.row_kind.contains(&RowKind::Dirichlet);
