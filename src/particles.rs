@@ -13,7 +13,8 @@ pub enum Kind {
     Dummy = 2,
 }
 
-/// All per-particle state. Mass is `density × volume` and never changes.
+/// All per-particle state. Mass is `density × volume`; volume never changes, and density only
+/// through the saturation model (water filling the voids of a landslide particle).
 #[derive(Clone, Debug, Default)]
 pub struct Particles<const D: usize> {
     /// Stable identity, kept through reordering.
@@ -33,6 +34,14 @@ pub struct Particles<const D: usize> {
     pub free_surface: Vec<bool>,
     /// Divergence of position ∇·r (≈ D in the bulk).
     pub div_position: Vec<f64>,
+    /// ρ̃: density smoothed over the neighbours (paper eqs. 27–28), used in every 1/ρ factor.
+    pub smoothed_density: Vec<f64>,
+    /// |D| = √(½ D:D) with D = ∇u + ∇uᵀ (paper eq. 17), 1/s.
+    pub strain_rate: Vec<f64>,
+    /// µ̃: effective dynamic viscosity (rheology, then smoothed as eq. 28), Pa·s.
+    pub viscosity: Vec<f64>,
+    /// Time t0 the particle first reached the water level (saturating materials; ∞ before).
+    pub saturation_time: Vec<f64>,
     /// Wall body index for wall and dummy particles (unused for fluid).
     pub wall_body: Vec<u16>,
     /// For a dummy particle: index of the wall particle it takes its pressure from. For a wall
@@ -53,6 +62,8 @@ pub struct NewParticle<const D: usize> {
     pub velocity: Vector<D>,
     pub density: f64,
     pub volume: f64,
+    /// Initial effective viscosity, Pa·s.
+    pub viscosity: f64,
     pub wall_body: u16,
     pub wall_normal: Vector<D>,
     pub wall_point: Vector<D>,
@@ -78,6 +89,10 @@ impl<const D: usize> Particles<D> {
         self.pressure.push(0.0);
         self.density.push(p.density);
         self.volume.push(p.volume);
+        self.smoothed_density.push(p.density);
+        self.strain_rate.push(0.0);
+        self.viscosity.push(p.viscosity);
+        self.saturation_time.push(f64::INFINITY);
         self.free_surface.push(false);
         self.div_position.push(D as f64);
         self.wall_body.push(p.wall_body);
@@ -114,6 +129,10 @@ impl<const D: usize> Particles<D> {
         gather(&mut self.pressure, order);
         gather(&mut self.density, order);
         gather(&mut self.volume, order);
+        gather(&mut self.smoothed_density, order);
+        gather(&mut self.strain_rate, order);
+        gather(&mut self.viscosity, order);
+        gather(&mut self.saturation_time, order);
         gather(&mut self.free_surface, order);
         gather(&mut self.div_position, order);
         gather(&mut self.wall_body, order);
@@ -138,6 +157,7 @@ mod tests {
             velocity: Vector::zero(),
             density: 1000.0,
             volume: 1.0,
+            viscosity: 1e-3,
             wall_body: 0,
             wall_normal: Vector::zero(),
             wall_point: Vector::zero(),

@@ -4,21 +4,86 @@
 use crate::kernel::Quintic;
 use crate::neighbours::Domain;
 use crate::particles::Particles;
+use crate::physics::rheology::ViscosityLaw;
+use crate::physics::viscosity;
 use crate::vector::Vector;
 
-/// A fluid material (one phase).
+/// A fluid material (one phase): its density and its rheology, and optionally how both change
+/// once a particle reaches the water (the saturation model, paper §2.5).
 #[derive(Clone, Debug)]
 pub struct Material {
     pub name: String,
-    /// kg/m³
+    /// kg/m³ (dry value when the material saturates).
     pub density: f64,
-    /// Dynamic viscosity in Pa·s.
-    pub viscosity_pa_s: f64,
+    pub law: ViscosityLaw,
+    pub saturation: Option<Saturation>,
+}
+
+/// Eqs. 24–25: from the time t0 a particle first reaches the initial water level, its density
+/// and rheological parameters move linearly to their saturated values over the period T; its wall
+/// condition switches at t0 at once.
+#[derive(Clone, Debug)]
+pub struct Saturation {
+    /// Initial still-water level (vertical coordinate, m).
+    pub water_level: f64,
+    /// Transition period T in s.
+    pub period: f64,
+    /// Saturated density, kg/m³.
+    pub density: f64,
+    /// Saturated rheology (same model as the dry one).
+    pub law: ViscosityLaw,
+    /// Wall condition before t0 and from t0 on.
+    pub dry_wall: WallCondition,
+    pub wet_wall: WallCondition,
 }
 
 impl Material {
-    pub fn kinematic_viscosity(&self) -> f64 {
-        self.viscosity_pa_s / self.density
+    pub fn newtonian(name: &str, density: f64, viscosity: f64) -> Self {
+        Self {
+            name: name.into(),
+            density,
+            law: ViscosityLaw::newtonian(viscosity),
+            saturation: None,
+        }
+    }
+
+    /// Density at saturation fraction s ∈ [0, 1].
+    pub fn density_at(&self, s: f64) -> f64 {
+        match &self.saturation {
+            Some(sat) if s > 0.0 => self.density + (sat.density - self.density) * s,
+            _ => self.density,
+        }
+    }
+
+    /// The viscosity law at saturation fraction s ∈ [0, 1] (eq. 25 for every parameter).
+    pub fn law_at(&self, s: f64) -> ViscosityLaw {
+        match &self.saturation {
+            Some(sat) if s > 0.0 => {
+                ViscosityLaw {
+                    rheology: self.law.rheology.blend(&sat.law.rheology, s).expect(
+                        "dry and saturated rheologies are of one model (checked when built)",
+                    ),
+                    viscosity_max: {
+                        let (a, b) = (self.law.viscosity_max, sat.law.viscosity_max);
+                        if a.is_finite() && b.is_finite() {
+                            a + (b - a) * s
+                        } else {
+                            a.max(b)
+                        }
+                    },
+                }
+            }
+            _ => self.law,
+        }
+    }
+
+    /// The largest viscosity any particle of this material can have, Pa·s.
+    pub fn viscosity_bound(&self) -> f64 {
+        let wet = self
+            .saturation
+            .as_ref()
+            .map_or(0.0, |s| s.law.viscosity_bound());
+        self.law.viscosity_bound().max(wet)
     }
 }
 
@@ -76,6 +141,11 @@ pub struct Settings {
     pub dt_min: f64,
     /// Steps between reorderings of the particle arrays into cell order.
     pub reorder_interval: usize,
+    /// Viscous term: operator, explicit or implicit, and the implicit solve's tolerance.
+    pub viscous_operator: viscosity::Operator,
+    pub viscous_scheme: viscosity::Scheme,
+    pub viscous_tolerance: f64,
+    pub viscous_max_iterations: usize,
 }
 
 /// Everything a step reads and advances.

@@ -7,7 +7,9 @@ use crate::neighbours::{Neighbours, OutsideDomain};
 use crate::particles::Kind;
 use crate::physics::pressure::{Ppe, PpeStats};
 use crate::physics::timestep::{self, Limit};
-use crate::physics::{advect, free_surface, gradient, shifting, viscosity, walls};
+use crate::physics::{
+    advect, free_surface, gradient, phases, saturation, shifting, strain_rate, viscosity, walls,
+};
 use crate::state::State;
 use crate::vector::{Matrix, Vector};
 use std::time::Instant;
@@ -21,6 +23,9 @@ pub struct Workspace<const D: usize> {
     pub position_old: Vec<Vector<D>>,
     pub velocity_old: Vec<Vector<D>>,
     pub velocity_star: Vec<Vector<D>>,
+    /// D = ∇u + ∇uᵀ of every particle (paper eq. 18).
+    pub strain_tensor: Vec<Matrix<D>>,
+    pub viscous: viscosity::ImplicitSolve<D>,
     pub ppe: Ppe<D>,
 }
 
@@ -33,6 +38,8 @@ impl<const D: usize> Workspace<D> {
             position_old: Vec::new(),
             velocity_old: Vec::new(),
             velocity_star: Vec::new(),
+            strain_tensor: Vec::new(),
+            viscous: viscosity::ImplicitSolve::default(),
             ppe: Ppe::default(),
         })
     }
@@ -44,6 +51,8 @@ pub struct StepStats {
     pub dt: f64,
     pub limit: Limit,
     pub ppe: PpeStats,
+    /// Iterations of the implicit viscous solve (0 when explicit).
+    pub viscous_iterations: usize,
     pub max_shift_dx: f64,
     pub pairs: usize,
     pub seconds: StageSeconds,
@@ -65,6 +74,12 @@ pub enum StepError {
         step: u64,
         time: f64,
         source: OutsideDomain,
+    },
+    #[error("step {step} at t = {time:.6} s: implicit viscous solve failed: {source}")]
+    Viscous {
+        step: u64,
+        time: f64,
+        source: SolveError,
     },
     #[error("step {step} at t = {time:.6} s: pressure Poisson equation failed: {source}")]
     Pressure {
@@ -125,6 +140,8 @@ pub fn step<const D: usize>(
     if s.settings.reorder_interval > 0 && s.step % s.settings.reorder_interval as u64 == 0 {
         reorder(s, ws)?;
     }
+    // Saturation clocks and densities on rⁿ (§2.5).
+    saturation::update(s);
     let (mut dt, limit) = timestep::choose(s);
     if dt < s.settings.dt_min {
         return Err(StepError::TimeStepCollapse {
@@ -159,8 +176,24 @@ pub fn step<const D: usize>(
     );
     gradient::correction_matrices(p, &ws.neighbours.pairs, &mut ws.correction);
 
+    // Rheology and phases: |D| (eqs. 17–19), µ(|D|) (§2.4), ρ̃ and µ̃ (eqs. 27–28).
+    strain_rate::compute(s, &ws.neighbours.pairs, &mut ws.strain_tensor);
+    phases::smooth(s, &ws.neighbours.pairs);
+
     // Intermediate velocity (eq. 6), then projection (eqs. 7–9).
-    viscosity::predict(s, &ws.neighbours.pairs, dt, &mut ws.velocity_star);
+    let viscous = viscosity::predict(
+        s,
+        &ws.neighbours.pairs,
+        &ws.strain_tensor,
+        dt,
+        &mut ws.velocity_star,
+        &mut ws.viscous,
+    )
+    .map_err(|source| StepError::Viscous {
+        step: step_no,
+        time,
+        source,
+    })?;
     let t0 = Instant::now();
     let ppe = ws
         .ppe
@@ -222,6 +255,7 @@ pub fn step<const D: usize>(
         dt,
         limit,
         ppe,
+        viscous_iterations: viscous.iterations,
         max_shift_dx,
         pairs: ws.neighbours.pairs.pair_count(),
         seconds: StageSeconds {

@@ -80,6 +80,7 @@ fn build_particles() -> Particles<2> {
             velocity: Vector([x, -0.5 * x + 1e-7]),
             density: 1000.0,
             volume: 1e-4,
+            viscosity: 1e-3,
             wall_body: 0,
             wall_normal: Vector::zero(),
             wall_point: Vector::zero(),

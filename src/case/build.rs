@@ -52,12 +52,8 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
     let materials: Vec<Material> = case
         .materials
         .iter()
-        .map(|(name, m)| Material {
-            name: name.clone(),
-            density: m.density,
-            viscosity_pa_s: m.viscosity,
-        })
-        .collect();
+        .map(|(name, m)| super::materials::material(name, m).map_err(|e| e.join("; ")))
+        .collect::<Result<_, _>>()?;
     let mut report = BuildReport::default();
     let mut particles = Particles::<2>::default();
 
@@ -84,6 +80,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
                 velocity: Vector(spec.velocity),
                 density: wall_density,
                 volume,
+                viscosity: 0.0,
                 wall_body: body as u16,
                 wall_normal: normal,
                 wall_point: foot,
@@ -118,6 +115,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
                 velocity: velocity_at(&block.velocity, p),
                 density,
                 volume,
+                viscosity: materials[phase as usize].law.viscosity(0.0),
                 wall_body: 0,
                 wall_normal: Vector::zero(),
                 wall_point: Vector::zero(),
@@ -193,6 +191,10 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         dt_max: t.dt_max,
         dt_min: t.dt_min,
         reorder_interval: case.particles.reorder_interval,
+        viscous_operator: case.viscous.operator,
+        viscous_scheme: case.viscous.scheme,
+        viscous_tolerance: case.viscous.tolerance,
+        viscous_max_iterations: case.viscous.max_iterations,
     };
     let state = State {
         particles,

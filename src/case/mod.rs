@@ -2,6 +2,7 @@
 
 pub mod build;
 pub mod geometry;
+pub mod materials;
 pub mod overrides;
 pub mod schema;
 pub mod validate;

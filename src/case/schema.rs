@@ -1,6 +1,7 @@
 //! The case file: plain serde data, every key documented in `docs/case-format.md`.
 //! Unknown keys are errors everywhere (`deny_unknown_fields`).
 
+use crate::physics::viscosity::{Operator, Scheme};
 use crate::state::WallCondition;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -20,6 +21,8 @@ pub struct Case {
     pub domain: Option<DomainSettings>,
     #[serde(default)]
     pub solver: SolverSettings,
+    #[serde(default)]
+    pub viscous: ViscousSettings,
     #[serde(default)]
     pub shifting: ShiftingSettings,
     #[serde(default)]
@@ -116,6 +119,32 @@ impl Default for SolverSettings {
     }
 }
 
+/// The viscous term (see `physics::viscosity`).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ViscousSettings {
+    #[serde(default = "defaults::viscous_operator")]
+    pub operator: Operator,
+    #[serde(default = "defaults::viscous_scheme")]
+    pub scheme: Scheme,
+    /// Relative residual of the implicit solve.
+    #[serde(default = "defaults::viscous_tolerance")]
+    pub tolerance: f64,
+    #[serde(default = "defaults::max_iterations")]
+    pub max_iterations: usize,
+}
+
+impl Default for ViscousSettings {
+    fn default() -> Self {
+        Self {
+            operator: defaults::viscous_operator(),
+            scheme: defaults::viscous_scheme(),
+            tolerance: defaults::viscous_tolerance(),
+            max_iterations: defaults::max_iterations(),
+        }
+    }
+}
+
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShiftingSettings {
@@ -179,8 +208,51 @@ impl Default for FreeSurfaceSettings {
 pub struct MaterialSpec {
     /// kg/m³
     pub density: f64,
-    /// Dynamic viscosity in Pa·s.
+    /// µ in Pa·s (Newtonian, Bingham µ_B) or the consistency K in Pa·sᴺ (power law,
+    /// Herschel–Bulkley, Papanastasiou).
     pub viscosity: f64,
+    #[serde(default)]
+    pub rheology: RheologyKind,
+    /// τ_y in Pa (Bingham, Herschel–Bulkley, Papanastasiou).
+    pub yield_stress: Option<f64>,
+    /// N (power law, Herschel–Bulkley, Papanastasiou).
+    pub exponent: Option<f64>,
+    /// Plateau ratio α of the bilinear models (paper eq. 22: order 100).
+    pub alpha: Option<f64>,
+    /// Papanastasiou growth m in s.
+    pub growth: Option<f64>,
+    /// Viscosity cap in Pa·s.
+    pub viscosity_max: Option<f64>,
+    pub saturation: Option<SaturationSpec>,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RheologyKind {
+    #[default]
+    Newtonian,
+    PowerLaw,
+    Bingham,
+    HerschelBulkley,
+    Papanastasiou,
+}
+
+/// Saturated values (paper Table 2) and the transition of eq. 25.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SaturationSpec {
+    /// Initial still-water level, m (vertical coordinate).
+    pub water_level: f64,
+    /// Transition period T, s.
+    pub period: f64,
+    pub density: f64,
+    pub viscosity: f64,
+    pub yield_stress: Option<f64>,
+    pub exponent: Option<f64>,
+    #[serde(default = "defaults::free_slip")]
+    pub dry_wall: WallCondition,
+    #[serde(default = "defaults::no_slip")]
+    pub wet_wall: WallCondition,
 }
 
 /// A geometric region, resolved from a fluid block's keys.
@@ -445,6 +517,18 @@ pub mod defaults {
     }
     pub fn no_slip() -> WallCondition {
         WallCondition::NoSlip
+    }
+    pub fn free_slip() -> WallCondition {
+        WallCondition::FreeSlip
+    }
+    pub fn viscous_operator() -> super::Operator {
+        super::Operator::Morris
+    }
+    pub fn viscous_scheme() -> super::Scheme {
+        super::Scheme::Explicit
+    }
+    pub fn viscous_tolerance() -> f64 {
+        1e-8
     }
     pub fn frame_interval() -> f64 {
         0.05

@@ -20,6 +20,7 @@ pub fn check(c: &Case) -> Vec<String> {
     positive("time.dt_max", c.time.dt_max);
     positive("time.dt_min", c.time.dt_min);
     positive("solver.tolerance", c.solver.tolerance);
+    positive("viscous.tolerance", c.viscous.tolerance);
     positive("output.interval", c.output.interval);
     positive("free_surface.threshold", c.free_surface.threshold);
     positive("shifting.cap", c.shifting.cap);
@@ -50,6 +51,9 @@ pub fn check(c: &Case) -> Vec<String> {
             c.solver.density_relaxation
         ));
     }
+    if c.viscous.max_iterations == 0 {
+        p.push("viscous.max_iterations = 0: must be at least 1".into());
+    }
     if c.solver.max_iterations == 0 {
         p.push("solver.max_iterations = 0: must be at least 1".into());
     }
@@ -66,11 +70,8 @@ pub fn check(c: &Case) -> Vec<String> {
         ));
     }
     for (name, m) in &c.materials {
-        if !(m.viscosity.is_finite() && m.viscosity >= 0.0) {
-            p.push(format!(
-                "materials.{name}.viscosity = {}: must be ≥ 0 (Pa·s)",
-                m.viscosity
-            ));
+        if let Err(problems) = super::materials::material(name, m) {
+            p.extend(problems);
         }
     }
     if c.materials.is_empty() {

@@ -51,6 +51,76 @@ impl CsrMatrix {
         });
     }
 
+    /// Rebuilds the matrix row by row in parallel, reusing its allocations. `build_row(r, entries)`
+    /// pushes the (column, value) entries of row r, in any order and with repeats (summed here),
+    /// and returns the row's right-hand side. Two passes (count, then fill) keep it allocation-free
+    /// beyond the per-thread entry buffers.
+    pub fn assemble<R, F>(&mut self, rows: usize, rhs: &mut Vec<R>, build_row: F)
+    where
+        R: Send + Clone + Default,
+        F: Fn(usize, &mut Vec<(u32, f64)>) -> R + Sync,
+    {
+        let row = |r: usize, e: &mut Vec<(u32, f64)>| {
+            e.clear();
+            let b = build_row(r, e);
+            e.sort_unstable_by_key(|x| x.0);
+            let mut merged = 0;
+            for k in 0..e.len() {
+                if merged > 0 && e[merged - 1].0 == e[k].0 {
+                    e[merged - 1].1 += e[k].1;
+                } else {
+                    e[merged] = e[k];
+                    merged += 1;
+                }
+            }
+            e.truncate(merged);
+            b
+        };
+        let counts: Vec<u32> = (0..rows)
+            .into_par_iter()
+            .with_min_len(256)
+            .map_init(Vec::new, |e, r| {
+                row(r, e);
+                e.len() as u32
+            })
+            .collect();
+        self.row_start.clear();
+        self.row_start.push(0);
+        let mut total = 0u32;
+        for c in &counts {
+            total += c;
+            self.row_start.push(total);
+        }
+        self.col.resize(total as usize, 0);
+        self.val.resize(total as usize, 0.0);
+        rhs.clear();
+        rhs.resize(rows, R::default());
+        let mut col_chunks: Vec<&mut [u32]> = Vec::with_capacity(rows);
+        let mut val_chunks: Vec<&mut [f64]> = Vec::with_capacity(rows);
+        let (mut cols, mut vals) = (&mut self.col[..], &mut self.val[..]);
+        for &c in &counts {
+            let (a, b) = cols.split_at_mut(c as usize);
+            col_chunks.push(a);
+            cols = b;
+            let (a, b) = vals.split_at_mut(c as usize);
+            val_chunks.push(a);
+            vals = b;
+        }
+        col_chunks
+            .into_par_iter()
+            .zip(val_chunks)
+            .zip(rhs.par_iter_mut())
+            .enumerate()
+            .with_min_len(256)
+            .for_each_init(Vec::new, |e, (r, ((cols, vals), b))| {
+                *b = row(r, e);
+                for (slot, &(c, v)) in e.iter().enumerate() {
+                    cols[slot] = c;
+                    vals[slot] = v;
+                }
+            });
+    }
+
     /// Builds a matrix from dense rows (tests and small examples).
     pub fn from_dense(rows: &[Vec<f64>]) -> Self {
         let mut m = CsrMatrix {

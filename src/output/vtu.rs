@@ -361,6 +361,7 @@ mod tests {
                 velocity: Vector([0.5, -0.5]),
                 density: 1000.0,
                 volume: 1e-4,
+                viscosity: 1e-3,
                 wall_body: 0,
                 wall_normal: Vector::zero(),
                 wall_point: Vector::zero(),

@@ -4,8 +4,12 @@
 pub mod advect;
 pub mod free_surface;
 pub mod gradient;
+pub mod phases;
 pub mod pressure;
+pub mod rheology;
+pub mod saturation;
 pub mod shifting;
+pub mod strain_rate;
 pub mod timestep;
 pub mod viscosity;
 pub mod walls;

@@ -195,8 +195,14 @@ fn laplacian_coefficient<const D: usize>(
     eta2: f64,
 ) -> f64 {
     let r2 = pairs.rij[k].norm_squared();
-    let rho_sum = p.density[i] + p.density[j];
-    -p.mass(j) * 8.0 / (rho_sum * rho_sum) * pairs.f[k] * r2 / (r2 + eta2)
+    // Walls and dummies stand in for the fluid beside them: they take its smoothed density.
+    let (mass, rho_j) = if p.kind[j] == Kind::Fluid {
+        (p.mass(j), p.smoothed_density[j])
+    } else {
+        (p.volume[j] * p.smoothed_density[i], p.smoothed_density[i])
+    };
+    let rho_sum = p.smoothed_density[i] + rho_j;
+    -mass * 8.0 / (rho_sum * rho_sum) * pairs.f[k] * r2 / (r2 + eta2)
 }
 
 /// ∇·u* over fluid neighbours, plus the approach of the fluid toward walls: a wall neighbour j
@@ -261,7 +267,7 @@ fn wall_pressure_gradient<const D: usize>(
                 if p.kind[j] == Kind::Fluid {
                     let w = p.volume[j] * pairs.w[k];
                     wsum += w;
-                    rho += w * p.density[j];
+                    rho += w * p.smoothed_density[j];
                     vel += (u[j] - p.velocity[j]) * w;
                 }
             }
@@ -335,7 +341,6 @@ impl<const D: usize> Ppe<D> {
 
         // One row: merged (column, value) entries and the right-hand side.
         let build_row = |r: usize, entries: &mut Vec<(u32, f64)>| -> f64 {
-            entries.clear();
             let i = particle_of_row[r] as usize;
             if row_kind[r] == RowKind::Dirichlet {
                 entries.push((r as u32, 1.0));
@@ -393,66 +398,10 @@ impl<const D: usize> Ppe<D> {
                 rhs *= ramp;
             }
             entries.push((r as u32, diag));
-            entries.sort_unstable_by_key(|e| e.0);
-            let mut merged = 0;
-            for e in 0..entries.len() {
-                if merged > 0 && entries[merged - 1].0 == entries[e].0 {
-                    entries[merged - 1].1 += entries[e].1;
-                } else {
-                    entries[merged] = entries[e];
-                    merged += 1;
-                }
-            }
-            entries.truncate(merged);
             rhs
         };
 
-        // Two passes: count entries per row, then fill.
-        let counts: Vec<u32> = (0..rows)
-            .into_par_iter()
-            .with_min_len(256)
-            .map_init(Vec::new, |e, r| {
-                build_row(r, e);
-                e.len() as u32
-            })
-            .collect();
-        let m = &mut self.matrix;
-        m.row_start.clear();
-        m.row_start.push(0);
-        let mut total = 0u32;
-        for c in &counts {
-            total += c;
-            m.row_start.push(total);
-        }
-        m.col.resize(total as usize, 0);
-        m.val.resize(total as usize, 0.0);
-        self.rhs.resize(rows, 0.0);
-        {
-            let mut col_chunks: Vec<&mut [u32]> = Vec::with_capacity(rows);
-            let mut val_chunks: Vec<&mut [f64]> = Vec::with_capacity(rows);
-            let (mut cols, mut vals) = (&mut m.col[..], &mut m.val[..]);
-            for &c in &counts {
-                let (a, b) = cols.split_at_mut(c as usize);
-                col_chunks.push(a);
-                cols = b;
-                let (a, b) = vals.split_at_mut(c as usize);
-                val_chunks.push(a);
-                vals = b;
-            }
-            col_chunks
-                .into_par_iter()
-                .zip(val_chunks)
-                .zip(self.rhs.par_iter_mut())
-                .enumerate()
-                .with_min_len(256)
-                .for_each_init(Vec::new, |e, (r, ((cols, vals), rhs))| {
-                    *rhs = build_row(r, e);
-                    for (slot, &(c, v)) in e.iter().enumerate() {
-                        cols[slot] = c;
-                        vals[slot] = v;
-                    }
-                });
-        }
+        self.matrix.assemble(rows, &mut self.rhs, build_row);
         if pure_neumann {
             regularise_pure_neumann(&self.row_kind, &mut self.matrix, &mut self.rhs);
         }
@@ -554,5 +503,6 @@ pub fn pressure_gradient<const D: usize>(
     l: &[Matrix<D>],
     i: usize,
 ) -> Vector<D> {
-    crate::physics::gradient::scalar_gradient(p, pairs, l, |j| p.pressure[j], i) / p.density[i]
+    crate::physics::gradient::scalar_gradient(p, pairs, l, |j| p.pressure[j], i)
+        / p.smoothed_density[i]
 }

@@ -2,6 +2,7 @@
 //! body-force limits, and a cap. The limiting constraint is reported.
 
 use crate::particles::Kind;
+use crate::physics::viscosity::Scheme;
 use crate::state::State;
 
 /// The constraint that set Δt (its number is the `dt_limit` column of `steps.csv`).
@@ -35,11 +36,16 @@ pub fn choose<const D: usize>(s: &State<D>) -> (f64, Limit) {
         .filter(|&i| p.kind[i] == Kind::Fluid)
         .map(|i| p.velocity[i].norm())
         .fold(0.0, f64::max);
-    let nu_max = s
-        .materials
-        .iter()
-        .map(|m| m.kinematic_viscosity())
-        .fold(0.0, f64::max);
+    // An implicit viscous step is unconditionally stable; explicit, µ̃/ρ̃ of the last step
+    // (initially the value at rest) bounds Δt.
+    let nu_max = if s.settings.viscous_scheme == Scheme::Implicit {
+        0.0
+    } else {
+        (0..p.len())
+            .filter(|&i| p.kind[i] == Kind::Fluid)
+            .map(|i| p.viscosity[i] / p.smoothed_density[i])
+            .fold(0.0, f64::max)
+    };
     let g = s.gravity.norm();
     let st = &s.settings;
     let candidates = [

@@ -1,55 +1,171 @@
-//! Intermediate velocity u* = uⁿ + Δt (∇·τ/ρ + g) (paper eq. 6), with the Morris et al. (1997)
-//! viscous term for a Newtonian fluid:
-//! (∇·τ/ρ)_i = Σ_j m_j (µ_i + µ_j)/(ρ_i ρ_j) · (r_ij·∇_i W_ij)/(r_ij² + η²) · u_ij.
+//! Intermediate velocity u* = uⁿ + Δt (∇·τ/ρ + g) (paper eq. 6) with a variable viscosity µ̃
+//! (rheology and phases), by one of two operators and, for Morris, explicitly or implicitly.
+//!
+//! - Morris et al. (1997), with the harmonic pair viscosity µ_ij = 2µ̃_iµ̃_j/(µ̃_i + µ̃_j) (Hu &
+//!   Adams 2006; exact for layered shear flows):
+//!   (∇·τ/ρ)_i = Σ_j V_j 2µ_ij/ρ̃_i · (r_ij·∇_i W_ij)/(r_ij² + η²) · u_ij.
+//! - Stress divergence (paper eq. 15): Σ_j m_j (τ_i/ρ̃_i² + τ_j/ρ̃_j²)·∇_i W_ij with τ = µ̃ D;
+//!   a no-slip wall particle carries the stress of the fluid particle it faces (zero-gradient).
+//!
+//! The implicit form (backward Euler in the viscous term, Picard-linearised: µ̃ from uⁿ) solves
+//! (I − Δt V) u* = uⁿ + Δt g with the project's BiCGSTAB, one solve per velocity component, so
+//! the viscous limit no longer bounds Δt.
 
+use crate::linalg::{BiCgStab, CsrMatrix, SolveError};
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
 use crate::physics::walls;
 use crate::state::{State, WallCondition};
-use crate::vector::Vector;
+use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
 
-/// Viscous acceleration of fluid particle i.
-fn viscous_acceleration<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: usize) -> Vector<D> {
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Operator {
+    Morris,
+    StressDivergence,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scheme {
+    Explicit,
+    Implicit,
+}
+
+/// Harmonic mean of two viscosities (0 if either is 0).
+#[inline]
+fn pair_viscosity(a: f64, b: f64) -> f64 {
+    if a + b > 0.0 {
+        2.0 * a * b / (a + b)
+    } else {
+        0.0
+    }
+}
+
+/// One Morris coupling of fluid particle i: u_i' gains −c (u_i − u_other) per unit time, c ≥ 0.
+enum Coupling {
+    Fluid {
+        j: usize,
+        c: f64,
+    },
+    /// A no-slip wall: −c β (u_i − u_wall).
+    Wall {
+        c: f64,
+        wall_velocity_index: u16,
+    },
+}
+
+/// The Morris couplings of fluid particle i, handed to `visit`.
+fn morris_couplings<const D: usize>(
+    s: &State<D>,
+    pairs: &PairList<D>,
+    i: usize,
+    mut visit: impl FnMut(Coupling),
+) {
     let p: &Particles<D> = &s.particles;
     let eta2 = s.eta2();
-    let mu_i = s.materials[p.phase[i] as usize].viscosity_pa_s;
-    let rho_i = p.density[i];
+    let (mu_i, rho_i) = (p.viscosity[i], p.smoothed_density[i]);
+    for k in pairs.range(i) {
+        let j = pairs.neighbour[k] as usize;
+        let r2 = pairs.rij[k].norm_squared();
+        // −(r·∇W)/(r² + η²) ≥ 0
+        let shape = -pairs.f[k] * r2 / (r2 + eta2);
+        match p.kind[j] {
+            Kind::Fluid => {
+                let c = p.volume[j] * 2.0 * pair_viscosity(mu_i, p.viscosity[j]) / rho_i * shape;
+                visit(Coupling::Fluid { j, c });
+            }
+            Kind::Wall | Kind::Dummy => {
+                if walls::condition_for(s, i, j) == WallCondition::FreeSlip {
+                    continue;
+                }
+                let beta = walls::no_slip_factor(p, j, pairs.rij[k]);
+                let c = p.volume[j] * 2.0 * mu_i / rho_i * shape * beta;
+                visit(Coupling::Wall {
+                    c,
+                    wall_velocity_index: p.wall_body[j],
+                });
+            }
+        }
+    }
+}
+
+fn morris_acceleration<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: usize) -> Vector<D> {
+    let p = &s.particles;
+    let mut a = Vector::zero();
+    morris_couplings(s, pairs, i, |c| match c {
+        Coupling::Fluid { j, c } => a -= (p.velocity[i] - p.velocity[j]) * c,
+        Coupling::Wall {
+            c,
+            wall_velocity_index,
+        } => a -= (p.velocity[i] - s.wall_velocity(wall_velocity_index)) * c,
+    });
+    a
+}
+
+/// Eq. 15 at fluid particle i, with `tensor` = D of every particle.
+fn stress_divergence<const D: usize>(
+    s: &State<D>,
+    pairs: &PairList<D>,
+    tensor: &[Matrix<D>],
+    i: usize,
+) -> Vector<D> {
+    let p = &s.particles;
+    let rho_i = p.smoothed_density[i];
+    let tau_i = tensor[i].scale(p.viscosity[i] / (rho_i * rho_i));
     let mut a = Vector::zero();
     for k in pairs.range(i) {
         let j = pairs.neighbour[k] as usize;
-        let r = pairs.rij[k];
-        let r2 = r.norm_squared();
-        let shape = pairs.f[k] * r2 / (r2 + eta2);
-        let (mu_sum, du) = match p.kind[j] {
-            Kind::Fluid => (
-                mu_i + s.materials[p.phase[j] as usize].viscosity_pa_s,
-                p.velocity[i] - p.velocity[j],
-            ),
-            Kind::Wall | Kind::Dummy => {
-                let body = p.wall_body[j];
-                match s.walls[body as usize].condition {
-                    WallCondition::FreeSlip => continue,
-                    WallCondition::NoSlip => (
-                        2.0 * mu_i,
-                        walls::no_slip_difference(p, i, j, s.wall_velocity(body), r),
-                    ),
-                }
+        let tau_j = match p.kind[j] {
+            Kind::Fluid => {
+                let rho_j = p.smoothed_density[j];
+                tensor[j].scale(p.viscosity[j] / (rho_j * rho_j))
             }
+            _ if walls::condition_for(s, i, j) == WallCondition::FreeSlip => continue,
+            _ => tau_i,
         };
-        // m_j/(ρ_i ρ_j) = V_j/ρ_i
-        a += du * (p.volume[j] * mu_sum / rho_i * shape);
+        let mass = p.volume[j]
+            * if p.kind[j] == Kind::Fluid {
+                p.smoothed_density[j]
+            } else {
+                rho_i
+            };
+        a += tau_i.add(&tau_j).mul_vec(&(pairs.rij[k] * pairs.f[k])) * mass;
     }
     a
+}
+
+/// Scratch of the implicit solve, kept between steps.
+#[derive(Debug, Default)]
+pub struct ImplicitSolve<const D: usize> {
+    matrix: CsrMatrix,
+    rhs: Vec<Vector<D>>,
+    b: Vec<f64>,
+    x: Vec<f64>,
+    solver: BiCgStab,
+}
+
+/// What the viscous stage did.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ViscousStats {
+    /// BiCGSTAB iterations summed over the components (0 when explicit).
+    pub iterations: usize,
 }
 
 /// Writes u* for every particle: fluid from eq. (6), walls their prescribed velocity.
 pub fn predict<const D: usize>(
     s: &State<D>,
     pairs: &PairList<D>,
+    tensor: &[Matrix<D>],
     dt: f64,
     u_star: &mut Vec<Vector<D>>,
-) {
+    implicit: &mut ImplicitSolve<D>,
+) -> Result<ViscousStats, SolveError> {
+    let st = &s.settings;
+    if st.viscous_scheme == Scheme::Implicit {
+        return predict_implicit(s, pairs, dt, u_star, implicit);
+    }
     let p = &s.particles;
     u_star.resize(p.len(), Vector::zero());
     u_star
@@ -58,9 +174,68 @@ pub fn predict<const D: usize>(
         .with_min_len(256)
         .for_each(|(i, u)| {
             *u = if p.kind[i] == Kind::Fluid {
-                p.velocity[i] + (viscous_acceleration(s, pairs, i) + s.gravity) * dt
+                let a = match st.viscous_operator {
+                    Operator::Morris => morris_acceleration(s, pairs, i),
+                    Operator::StressDivergence => stress_divergence(s, pairs, tensor, i),
+                };
+                p.velocity[i] + (a + s.gravity) * dt
             } else {
                 p.velocity[i]
             };
         });
+    Ok(ViscousStats::default())
+}
+
+fn predict_implicit<const D: usize>(
+    s: &State<D>,
+    pairs: &PairList<D>,
+    dt: f64,
+    u_star: &mut Vec<Vector<D>>,
+    w: &mut ImplicitSolve<D>,
+) -> Result<ViscousStats, SolveError> {
+    let p = &s.particles;
+    let n = p.len();
+    w.matrix.assemble(n, &mut w.rhs, |i, entries| {
+        if p.kind[i] != Kind::Fluid {
+            entries.push((i as u32, 1.0));
+            return p.velocity[i];
+        }
+        let mut diag = 1.0;
+        let mut rhs = p.velocity[i] + s.gravity * dt;
+        morris_couplings(s, pairs, i, |c| match c {
+            Coupling::Fluid { j, c } => {
+                diag += dt * c;
+                entries.push((j as u32, -dt * c));
+            }
+            Coupling::Wall {
+                c,
+                wall_velocity_index,
+            } => {
+                diag += dt * c;
+                rhs += s.wall_velocity(wall_velocity_index) * (dt * c);
+            }
+        });
+        entries.push((i as u32, diag));
+        rhs
+    });
+    u_star.resize(n, Vector::zero());
+    let mut iterations = 0;
+    for c in 0..D {
+        w.b.clear();
+        w.b.extend(w.rhs.iter().map(|v| v[c]));
+        w.x.clear();
+        w.x.extend(p.velocity.iter().map(|v| v[c]));
+        let report = w.solver.solve(
+            &w.matrix,
+            &w.b,
+            &mut w.x,
+            s.settings.viscous_tolerance,
+            s.settings.viscous_max_iterations,
+        )?;
+        iterations += report.iterations;
+        for (u, &x) in u_star.iter_mut().zip(&w.x) {
+            u[c] = x;
+        }
+    }
+    Ok(ViscousStats { iterations })
 }

@@ -3,34 +3,39 @@
 //! no-slip velocity, the dummy pressures, and the prescribed motion of wall bodies.
 
 use crate::particles::{Kind, Particles};
-use crate::state::State;
+use crate::state::{State, WallCondition};
 use crate::vector::Vector;
 use rayon::prelude::*;
 
 /// Cap on the Morris et al. (1997) extrapolation factor β = 1 + d_wall/d_fluid.
 pub const NO_SLIP_BETA_MAX: f64 = 8.0;
 
-/// Velocity difference u_i − u_j that fluid particle i sees from wall/dummy particle j under a
-/// no-slip condition: β (u_i − u_wall), with the wall velocity extrapolated through the wall
-/// surface so that the no-slip point lies on the surface, not at the wall particle.
+/// Morris et al. (1997) factor β = 1 + d_wall/d_fluid (capped) with which fluid particle i sees
+/// no-slip wall/dummy particle j: the velocity difference is β (u_i − u_wall), the wall velocity
+/// being extrapolated through the wall surface so that the no-slip point lies on the surface,
+/// not at the wall particle.
 #[inline]
-pub fn no_slip_difference<const D: usize>(
-    p: &Particles<D>,
-    i: usize,
-    j: usize,
-    wall_velocity: Vector<D>,
-    rij: Vector<D>,
-) -> Vector<D> {
+pub fn no_slip_factor<const D: usize>(p: &Particles<D>, j: usize, rij: Vector<D>) -> f64 {
     let n = p.wall_normal[j];
     // Distances from the surface, measured with the minimum-image displacement rij.
     let d_wall = (p.wall_point[j] - p.position[j]).dot(&n).max(0.0);
     let d_fluid = (rij + (p.position[j] - p.wall_point[j])).dot(&n);
-    let beta = if d_fluid > 1e-12 {
+    if d_fluid > 1e-12 {
         (1.0 + d_wall / d_fluid).min(NO_SLIP_BETA_MAX)
     } else {
         NO_SLIP_BETA_MAX
-    };
-    (p.velocity[i] - wall_velocity) * beta
+    }
+}
+
+/// The condition between fluid particle i and wall/dummy particle j: the wall's own, unless i's
+/// material saturates, whose particles switch from its dry to its wet condition at t0 (§2.5).
+pub fn condition_for<const D: usize>(s: &State<D>, i: usize, j: usize) -> WallCondition {
+    let p = &s.particles;
+    match &s.materials[p.phase[i] as usize].saturation {
+        Some(sat) if s.time >= p.saturation_time[i] => sat.wet_wall,
+        Some(sat) => sat.dry_wall,
+        None => s.walls[p.wall_body[j] as usize].condition,
+    }
 }
 
 /// Pressure of dummy particle d relative to its wall particle: p_d − p_w = ∇p_w·(r_d − r_w),
@@ -54,9 +59,9 @@ pub fn velocity_seen_by<const D: usize>(s: &State<D>, i: usize, j: usize) -> Vec
         return p.velocity[j];
     }
     let wall = s.wall_velocity(p.wall_body[j]);
-    match s.walls[p.wall_body[j] as usize].condition {
-        crate::state::WallCondition::NoSlip => wall,
-        crate::state::WallCondition::FreeSlip => {
+    match condition_for(s, i, j) {
+        WallCondition::NoSlip => wall,
+        WallCondition::FreeSlip => {
             let n = p.wall_normal[j];
             p.velocity[i] - n * (p.velocity[i] - wall).dot(&n)
         }

@@ -27,6 +27,7 @@ fn lattice<const D: usize>(n: usize) -> (Particles<D>, Neighbours<D>, Quintic<D>
             velocity: Vector::zero(),
             density: 1.0,
             volume: 1.0,
+            viscosity: 1e-3,
             wall_body: 0,
             wall_normal: Vector::zero(),
             wall_point: Vector::zero(),

@@ -1,0 +1,63 @@
+//! Multi-phase properties (paper §2.6, eqs. 26–28), for any number of phases. With the smoothed
+//! colour c̃ᵏ_i = Σ_j V_j cᵏ_j W_ij / Σ_j V_j W_ij, eq. 28 reads ρ̃_i = Σ_k c̃ᵏ_i ρᵏ and
+//! µ̃_i = Σ_k c̃ᵏ_i µᵏ(|D|_i). Written over particles instead of phases, this is a Shepard average
+//! of each fluid neighbour's own density, and of its own viscosity law evaluated at i's strain
+//! rate — the same thing when a phase's properties are uniform, and still defined when the
+//! saturation model gives every landslide particle its own density and parameters.
+
+use crate::neighbours::PairList;
+use crate::particles::Kind;
+use crate::physics::saturation;
+use crate::state::State;
+use rayon::prelude::*;
+
+/// Writes ρ̃ and µ̃ of every fluid particle (walls keep their own density).
+pub fn smooth<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
+    let n = s.particles.len();
+    let w0 = s.kernel.w(0.0);
+    let state = &*s;
+    let values: Vec<(f64, f64)> = (0..n)
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|i| {
+            let p = &state.particles;
+            if p.kind[i] != Kind::Fluid {
+                return (p.density[i], 0.0);
+            }
+            let rate = p.strain_rate[i];
+            let own_fraction = saturation::fraction_of(state, i);
+            let law_of =
+                |j: usize, fraction: f64| state.materials[p.phase[j] as usize].law_at(fraction);
+            let own_mu = law_of(i, own_fraction).viscosity(rate);
+            let (mut weight, mut rho, mut mu) = (
+                p.volume[i] * w0,
+                p.volume[i] * w0 * p.density[i],
+                p.volume[i] * w0 * own_mu,
+            );
+            for k in pairs.range(i) {
+                let j = pairs.neighbour[k] as usize;
+                if p.kind[j] != Kind::Fluid {
+                    continue;
+                }
+                let wj = p.volume[j] * pairs.w[k];
+                let fraction = saturation::fraction_of(state, j);
+                let mu_j = if p.phase[j] == p.phase[i] && fraction == own_fraction {
+                    own_mu
+                } else {
+                    law_of(j, fraction).viscosity(rate)
+                };
+                weight += wj;
+                rho += wj * p.density[j];
+                mu += wj * mu_j;
+            }
+            (rho / weight, mu / weight)
+        })
+        .collect();
+    let p = &mut s.particles;
+    for (i, (rho, mu)) in values.into_iter().enumerate() {
+        p.smoothed_density[i] = rho;
+        if p.kind[i] == Kind::Fluid {
+            p.viscosity[i] = mu;
+        }
+    }
+}

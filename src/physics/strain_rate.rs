@@ -1,0 +1,95 @@
+//! Strain rate (paper eqs. 17–19). Eq. 19 writes each derivative as a finite difference along
+//! a particle pair, (u_i − u_j)(x_i − x_j)/r_ij²; here the pairs' differences are combined by a
+//! kernel-weighted least-squares fit, G_i = A_i M_i⁻¹ with A_i = Σ_j V_j W_ij u_ij ⊗ r_ij / r_ij²
+//! and M_i = Σ_j V_j W_ij r_ij ⊗ r_ij / r_ij², which is exact for linear velocity fields at any
+//! particle arrangement (on a regular lattice M = I/d and it is the plain average of eq. 19).
+//! Then D = G + Gᵀ and |D| = √(½ D:D).
+
+use crate::neighbours::PairList;
+use crate::particles::Kind;
+use crate::physics::free_surface::fills;
+use crate::physics::walls;
+use crate::state::State;
+use crate::vector::{Matrix, Vector};
+use rayon::prelude::*;
+
+/// |D| of a tensor D = ∇u + ∇uᵀ (eq. 17).
+pub fn invariant<const D: usize>(d: &Matrix<D>) -> f64 {
+    let mut sum = 0.0;
+    for r in 0..D {
+        for c in 0..D {
+            sum += d.0[r][c] * d.0[r][c];
+        }
+    }
+    (0.5 * sum).sqrt()
+}
+
+/// D = G + Gᵀ.
+pub fn symmetric_part<const D: usize>(g: &Matrix<D>) -> Matrix<D> {
+    Matrix(std::array::from_fn(|r| {
+        std::array::from_fn(|c| g.0[r][c] + g.0[c][r])
+    }))
+}
+
+/// The least-squares velocity gradient of eq. 19 at fluid particle i, with walls seen through
+/// their boundary condition (`walls::velocity_seen_by`).
+pub fn velocity_gradient<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: usize) -> Matrix<D> {
+    let p = &s.particles;
+    let (mut a, mut m) = (Matrix::<D>::zero(), Matrix::<D>::zero());
+    let ui = p.velocity[i];
+    for k in pairs.range(i) {
+        let j = pairs.neighbour[k] as usize;
+        if !fills(p, j) {
+            continue;
+        }
+        let r: Vector<D> = pairs.rij[k];
+        let weight = p.volume[j] * pairs.w[k] / r.norm_squared();
+        let du = ui - walls::velocity_seen_by(s, i, j);
+        a = a.add(&du.outer(&r).scale(weight));
+        m = m.add(&r.outer(&r).scale(weight));
+    }
+    // An isolated particle has no usable pairs: it is not sheared.
+    let trace: f64 = (0..D).map(|c| m.0[c][c]).sum::<f64>() / D as f64;
+    if trace <= 0.0 || m.determinant() < 1e-3 * trace.powi(D as i32) {
+        return Matrix::zero();
+    }
+    let inverse = m.inverse().unwrap_or_else(Matrix::zero);
+    Matrix(std::array::from_fn(|r| {
+        std::array::from_fn(|c| (0..D).map(|q| a.0[r][q] * inverse.0[q][c]).sum())
+    }))
+}
+
+/// Writes D (eq. 18) into `tensor` and |D| into the particles, for every fluid particle.
+pub fn compute<const D: usize>(s: &mut State<D>, pairs: &PairList<D>, tensor: &mut Vec<Matrix<D>>) {
+    tensor.resize(s.particles.len(), Matrix::zero());
+    let state = &*s;
+    tensor
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(i, d)| {
+            *d = if state.particles.kind[i] == Kind::Fluid {
+                symmetric_part(&velocity_gradient(state, pairs, i))
+            } else {
+                Matrix::zero()
+            };
+        });
+    for (rate, d) in s.particles.strain_rate.iter_mut().zip(tensor.iter()) {
+        *rate = invariant(d);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn simple_shear_has_unit_invariant_per_unit_rate() {
+        // u = (γ y, 0): G = [[0, γ], [0, 0]], D = [[0, γ], [γ, 0]], |D| = γ.
+        let g = Matrix([[0.0, 3.0], [0.0, 0.0]]);
+        assert!((invariant(&symmetric_part(&g)) - 3.0).abs() < 1e-14);
+        // Pure extension u = (εx, −εy): D = diag(2ε, −2ε), |D| = 2ε.
+        let e = Matrix([[0.5, 0.0], [0.0, -0.5]]);
+        assert!((invariant(&symmetric_part(&e)) - 1.0).abs() < 1e-14);
+    }
+}
