@@ -23,7 +23,10 @@ impl<const D: usize> Simulation<D> {
 
     /// One step of at most `max_dt`.
     pub fn step(&mut self, max_dt: f64) -> Result<StepStats, StepError> {
-        step::step(&mut self.state, &mut self.ws, max_dt)
+        // Run the whole step on a pool thread: the step's many parallel loops then start as local
+        // tasks instead of each waking the pool from outside (which dominated small problems).
+        let (state, ws) = (&mut self.state, &mut self.ws);
+        rayon::scope(|_| step::step(state, ws, max_dt))
     }
 
     /// Steps until the time reaches `t` exactly (the last step is shortened).
