@@ -45,3 +45,8 @@ fn dam_break_front_is_monotone_bounded_and_volume_is_kept() {
 fn taylor_green_decays_at_the_viscous_rate_and_converges() {
     assert!(check("taylor_green").passed());
 }
+
+#[test]
+fn non_newtonian_channel_profiles_and_plugs_match_the_steady_solution() {
+    assert!(check("non_newtonian_channel").passed());
+}

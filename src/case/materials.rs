@@ -8,17 +8,6 @@ use crate::state::{Material, Saturation};
 /// Default plateau ratio α of the bilinear models (paper eq. 22: "order of 10²").
 pub const DEFAULT_ALPHA: f64 = 100.0;
 
-/// The keys each model reads beyond `viscosity`.
-fn keys_of(kind: RheologyKind) -> &'static [&'static str] {
-    match kind {
-        RheologyKind::Newtonian => &[],
-        RheologyKind::PowerLaw => &["exponent"],
-        RheologyKind::Bingham => &["yield_stress", "alpha"],
-        RheologyKind::HerschelBulkley => &["yield_stress", "exponent", "alpha"],
-        RheologyKind::Papanastasiou => &["yield_stress", "exponent", "growth"],
-    }
-}
-
 struct Params {
     viscosity: f64,
     yield_stress: Option<f64>,
@@ -28,21 +17,6 @@ struct Params {
 }
 
 fn rheology(kind: RheologyKind, q: &Params, key: &str, problems: &mut Vec<String>) -> Rheology {
-    let given = [
-        ("yield_stress", q.yield_stress),
-        ("exponent", q.exponent),
-        ("alpha", q.alpha),
-        ("growth", q.growth),
-    ];
-    let used = keys_of(kind);
-    for (name, value) in given {
-        if value.is_some() && !used.contains(&name) {
-            problems.push(format!(
-                "{key}.{name}: not a parameter of the {kind:?} model (it reads viscosity{})",
-                used.iter().map(|k| format!(", {k}")).collect::<String>()
-            ));
-        }
-    }
     let mut need = |name: &str, value: Option<f64>, lower: f64, strict: bool| -> f64 {
         match value {
             None => {
@@ -155,7 +129,8 @@ fn saturation(
     }
 }
 
-/// The state's material for `[materials.NAME]`, or every problem found.
+/// The state's material for `[materials.NAME]`, or every problem found. Keys a model does not
+/// read are ignored, so that `--set materials.NAME.rheology=...` can switch models.
 pub fn material(name: &str, spec: &MaterialSpec) -> Result<Material, Vec<String>> {
     let key = format!("materials.{name}");
     let mut problems = Vec::new();

@@ -9,7 +9,7 @@ use crate::neighbours::PairList;
 use crate::particles::Kind;
 use crate::physics::free_surface::fills;
 use crate::physics::walls;
-use crate::state::State;
+use crate::state::{State, WallCondition};
 use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
 
@@ -32,7 +32,7 @@ pub fn symmetric_part<const D: usize>(g: &Matrix<D>) -> Matrix<D> {
 }
 
 /// The least-squares velocity gradient of eq. 19 at fluid particle i, with walls seen through
-/// their boundary condition (`walls::velocity_seen_by`).
+/// their boundary condition.
 pub fn velocity_gradient<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: usize) -> Matrix<D> {
     let p = &s.particles;
     let (mut a, mut m) = (Matrix::<D>::zero(), Matrix::<D>::zero());
@@ -44,7 +44,14 @@ pub fn velocity_gradient<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: u
         }
         let r: Vector<D> = pairs.rij[k];
         let weight = p.volume[j] * pairs.w[k] / r.norm_squared();
-        let du = ui - walls::velocity_seen_by(s, i, j);
+        let du =
+            if p.kind[j] != Kind::Fluid && walls::condition_for(s, i, j) == WallCondition::NoSlip {
+                // The velocity continued through the wall (Morris et al. 1997), as the viscous term
+                // sees it: a plain wall velocity at the dummies would halve the shear at the wall.
+                (ui - s.wall_velocity(p.wall_body[j])) * walls::no_slip_factor(p, j, r)
+            } else {
+                ui - walls::velocity_seen_by(s, i, j)
+            };
         a = a.add(&du.outer(&r).scale(weight));
         m = m.add(&r.outer(&r).scale(weight));
     }

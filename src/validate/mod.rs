@@ -6,6 +6,7 @@ pub mod analytic;
 mod channel;
 mod dam_break;
 mod hydrostatic;
+mod non_newtonian;
 mod operators;
 mod taylor_green;
 
@@ -14,13 +15,14 @@ use crate::simulation::Simulation;
 use anyhow::{Context, Result};
 use std::path::Path;
 
-pub const NAMES: [&str; 6] = [
+pub const NAMES: [&str; 7] = [
     "operators",
     "hydrostatic",
     "poiseuille",
     "couette",
     "taylor_green",
     "dam_break",
+    "non_newtonian_channel",
 ];
 
 /// One checked quantity.
@@ -40,6 +42,8 @@ pub struct Report {
     pub metrics: Vec<Metric>,
     /// Files written (plots, data), relative to the output folder.
     pub files: Vec<String>,
+    /// Facts the run reports beyond the metrics (timings, step counts).
+    pub notes: Vec<String>,
 }
 
 impl Report {
@@ -49,6 +53,7 @@ impl Report {
             fast,
             metrics: Vec::new(),
             files: Vec::new(),
+            notes: Vec::new(),
         }
     }
     fn below(&mut self, name: impl Into<String>, value: f64, limit: f64) {
@@ -98,6 +103,12 @@ impl Report {
                 if m.passed { "pass" } else { "FAIL" }
             );
         }
+        for n in &self.notes {
+            s += &format!("\n- {n}");
+        }
+        if !self.notes.is_empty() {
+            s += "\n";
+        }
         s
     }
 }
@@ -112,6 +123,7 @@ pub fn run(name: &str, out: &Path, fast: bool) -> Result<Report> {
         "couette" => channel::run(channel::Flow::Couette, out, fast),
         "taylor_green" => taylor_green::run(out, fast),
         "dam_break" => dam_break::run(out, fast),
+        "non_newtonian_channel" => non_newtonian::run(out, fast),
         other => anyhow::bail!("unknown validation '{other}' (known: {})", NAMES.join(", ")),
     }?;
     let json = serde_json::to_string_pretty(&report)?;

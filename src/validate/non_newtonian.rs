@@ -1,0 +1,188 @@
+//! Non-Newtonian channel flow (method-notes §3.3): steady profiles of power-law, Bingham and
+//! Herschel–Bulkley fluids between plates, with the explicit and the implicit viscous step,
+//! against the solution computed from the same viscosity law (`analytic::steady_channel`).
+
+use super::{Report, analytic, load_case, prepare};
+use crate::particles::Kind;
+use crate::physics::rheology::ViscosityLaw;
+use crate::plot::{Figure, Style, save_png};
+use crate::simulation::Simulation;
+use anyhow::Result;
+use std::path::Path;
+use std::time::Instant;
+
+/// Half-width H of the channel in `cases/non_newtonian_channel.toml`.
+const H: f64 = 0.01;
+/// Samples of the reference across the half-width.
+const FINE_SAMPLES: usize = 400;
+
+struct Model {
+    label: &'static str,
+    sets: &'static [&'static str],
+    /// Ideal (unregularised) plug half-width y0 = τ_y/G, in units of H; None without a yield.
+    plug: Option<f64>,
+}
+
+const MODELS: [Model; 4] = [
+    Model {
+        label: "power law n = 0.5",
+        sets: &[
+            "materials.fluid.rheology=power_law",
+            "materials.fluid.exponent=0.5",
+            "materials.fluid.viscosity_max=100",
+        ],
+        plug: None,
+    },
+    Model {
+        label: "power law n = 1.5",
+        sets: &[
+            "materials.fluid.rheology=power_law",
+            "materials.fluid.exponent=1.5",
+        ],
+        plug: None,
+    },
+    Model {
+        label: "Bingham tau_y = 0.2 GH",
+        sets: &[],
+        plug: Some(0.2),
+    },
+    Model {
+        label: "Herschel-Bulkley n = 0.5, tau_y = 0.2 GH",
+        sets: &[
+            "materials.fluid.rheology=herschel_bulkley",
+            "materials.fluid.exponent=0.5",
+        ],
+        plug: Some(0.2),
+    },
+];
+
+fn model_sets(m: &Model) -> Vec<String> {
+    m.sets.iter().map(|s| s.to_string()).collect()
+}
+
+struct Outcome {
+    error: f64,
+    plug_width: f64,
+    steps: u64,
+    seconds: f64,
+    dt_mean: f64,
+    points: Vec<(f64, f64)>,
+}
+
+fn run_one(sets: &[String], until: f64) -> Result<(Outcome, ViscosityLaw, f64, f64)> {
+    let case = load_case("non_newtonian_channel.toml", sets)?;
+    let mut sim: Simulation<2> = prepare(&case)?;
+    let law = sim.state.materials[0].law;
+    let g = case.materials["fluid"].density * case.physics.gravity[0];
+    let dx = case.particles.dx;
+    let started = Instant::now();
+    sim.advance_to(until)?;
+    let seconds = started.elapsed().as_secs_f64();
+    // Every fluid particle against the solution at its height (no interpolation).
+    let fine = analytic::steady_channel(&law, g, H, FINE_SAMPLES);
+    let exact_at = |y: f64| {
+        let x = ((y - H).abs() / H).min(1.0) * FINE_SAMPLES as f64;
+        let k = (x.floor() as usize).min(FINE_SAMPLES - 1);
+        let f = x - k as f64;
+        fine[k] * (1.0 - f) + fine[k + 1] * f
+    };
+    let p = &sim.state.particles;
+    let (mut num, mut den, mut points) = (0.0, 0.0, Vec::new());
+    let x_mid = 0.5 * (sim.state.domain.min[0] + sim.state.domain.max[0]);
+    for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid) {
+        let (y, u) = (p.position[i][1], p.velocity[i][0]);
+        let e = exact_at(y);
+        num += (u - e).powi(2);
+        den += e * e;
+        if (p.position[i][0] - x_mid).abs() < dx {
+            points.push((u, y));
+        }
+    }
+    // Plug: gaps between lattice rows across which the mean velocity changes at under 1 % of
+    // the wall shear rate (the kernel-smoothed |D| cannot resolve a plug narrower than 3h).
+    let wall_rate = analytic::shear_rate_for_stress(&law, g * H);
+    let rows = (2.0 * H / dx).round() as usize;
+    let mut sum = vec![(0.0, 0usize); rows];
+    for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid) {
+        let row = ((p.position[i][1] / dx).floor().max(0.0) as usize).min(rows - 1);
+        sum[row].0 += p.velocity[i][0];
+        sum[row].1 += 1;
+    }
+    let mean: Vec<f64> = sum.iter().map(|(u, n)| u / (*n).max(1) as f64).collect();
+    let plug_gaps = mean
+        .windows(2)
+        .filter(|w| ((w[1] - w[0]) / dx).abs() < 0.01 * wall_rate)
+        .count();
+    let outcome = Outcome {
+        error: (num / den).sqrt(),
+        plug_width: plug_gaps as f64 * dx,
+        steps: sim.state.step,
+        seconds,
+        dt_mean: until / sim.state.step as f64,
+        points,
+    };
+    Ok((outcome, law, g, dx))
+}
+
+pub fn run(out: &Path, fast: bool) -> Result<Report> {
+    let mut r = Report::new("non_newtonian_channel", fast);
+    // Full: implicit at 2H/40, explicit at 2H/20 (its Δt is bounded by α K: about 2e-6 s, so
+    // 5e5 steps per stiff model). Fast: 2H/20, the implicit step for the yield-stress models
+    // and the one model that is not stiff explicitly.
+    let until = 1.0;
+    let mut timing = Vec::new();
+    let mut fig = Figure::new("non-Newtonian channel: steady u(y)", "u_x (m/s)", "y (m)");
+    for (index, m) in MODELS.iter().enumerate() {
+        for scheme in ["implicit", "explicit"] {
+            let stiff = m.label != "power law n = 1.5";
+            if fast && scheme == "explicit" && stiff {
+                continue;
+            }
+            let dx = if fast || scheme == "explicit" {
+                1e-3
+            } else {
+                5e-4
+            };
+            if fast && scheme == "implicit" && index < 2 {
+                continue;
+            }
+            let mut sets = model_sets(m);
+            sets.push(format!("viscous.scheme={scheme}"));
+            sets.push(format!("particles.dx={dx}"));
+            let (o, law, g, dx) = run_one(&sets, until)?;
+            let tag = format!("{}, {scheme}, dx = 2H/{:.0}", m.label, 2.0 * H / dx);
+            r.below(format!("profile L2 error: {tag}"), o.error, 0.03);
+            if let Some(y0) = m.plug {
+                r.below(
+                    format!("|plug width − 2 y0| / dx: {tag}"),
+                    (o.plug_width - 2.0 * y0 * H).abs() / dx,
+                    1.5,
+                );
+            }
+            timing.push(format!(
+                "{tag}: {} steps, mean dt {:.3e} s, {:.1} s wall",
+                o.steps, o.dt_mean, o.seconds
+            ));
+            if !fast {
+                fig = fig.add(tag, o.points, Style::Points);
+                if scheme == "implicit" {
+                    let u = analytic::steady_channel(&law, g, H, 100);
+                    let line: Vec<(f64, f64)> = (0..=200)
+                        .map(|k| {
+                            let y = 2.0 * H * k as f64 / 200.0;
+                            (u[(100_i64 - k as i64).unsigned_abs() as usize], y)
+                        })
+                        .collect();
+                    fig = fig.add(format!("exact: {}", m.label), line, Style::Line);
+                }
+            }
+        }
+    }
+    r.notes.extend(timing);
+    if !fast {
+        let png = "non_newtonian_profiles.png".to_string();
+        save_png(&fig, &out.join(&png))?;
+        r.files.push(png);
+    }
+    Ok(r)
+}

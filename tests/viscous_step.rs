@@ -1,0 +1,70 @@
+//! The implicit viscous step: a stiff bilinear Bingham channel (plateau α µ_B = 100 Pa·s) steps
+//! at a Δt the viscosity does not limit, and reaches the same flow as the explicit step.
+
+use isph::case;
+use isph::physics::timestep::Limit;
+use isph::simulation::Simulation;
+use std::path::Path;
+
+fn channel(scheme: &str) -> Simulation<2> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/non_newtonian_channel.toml");
+    let sets = vec![
+        format!("viscous.scheme={scheme}"),
+        "particles.dx=2e-3".into(),
+        "time.dt_max=1".into(),
+    ];
+    let c = case::load(&path, &sets).expect("case loads");
+    Simulation::from_case(&c).expect("case builds")
+}
+
+#[test]
+fn stiff_bingham_steps_are_not_limited_by_viscosity_when_implicit() {
+    let mut explicit = channel("explicit");
+    let first = explicit.step(f64::INFINITY).expect("explicit step");
+    assert_eq!(first.limit, Limit::Viscous);
+
+    let mut implicit = channel("implicit");
+    let mut limits = Vec::new();
+    let mut dt_min = f64::INFINITY;
+    for _ in 0..20 {
+        let s = implicit.step(f64::INFINITY).expect("implicit step");
+        assert!(s.viscous_iterations > 0, "the implicit solve ran");
+        limits.push(s.limit);
+        dt_min = dt_min.min(s.dt);
+    }
+    assert!(limits.iter().all(|&l| l != Limit::Viscous), "{limits:?}");
+    assert!(
+        dt_min > 1000.0 * first.dt,
+        "implicit Δt {dt_min:.3e} s against explicit {:.3e} s",
+        first.dt
+    );
+}
+
+#[test]
+fn implicit_and_explicit_steps_give_the_same_start_up() {
+    // Power law n = 1.5 is not stiff, so both schemes can run it to the same time.
+    let sets = |scheme: &str| {
+        vec![
+            format!("viscous.scheme={scheme}"),
+            "particles.dx=2e-3".into(),
+            "materials.fluid.rheology=power_law".into(),
+            "materials.fluid.exponent=1.5".into(),
+        ]
+    };
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/non_newtonian_channel.toml");
+    let centre = |scheme: &str| {
+        let c = case::load(&path, &sets(scheme)).expect("case loads");
+        let mut sim = Simulation::from_case(&c).expect("case builds");
+        sim.advance_to(0.05).expect("runs");
+        let p = &sim.state.particles;
+        (0..p.len())
+            .filter(|&i| p.kind[i] == isph::particles::Kind::Fluid)
+            .map(|i| p.velocity[i][0])
+            .fold(0.0, f64::max)
+    };
+    let (e, i) = (centre("explicit"), centre("implicit"));
+    assert!(
+        (e - i).abs() < 0.02 * e,
+        "explicit {e:.4e}, implicit {i:.4e}"
+    );
+}
