@@ -4,9 +4,10 @@
 
 use crate::case::{BuildReport, Case};
 use crate::neighbours::PairList;
-use crate::output::{CsvWriter, PvdWriter, write_atomic, write_particles};
+use crate::output::{CsvWriter, Field, FieldData, PvdWriter, write_atomic, write_particles};
 use crate::particles::Kind;
 use crate::physics::pressure::mean_interior_volume_fraction;
+use crate::physics::saturation;
 use crate::physics::timestep::Limit;
 use crate::probes::Probes;
 use crate::simulation::Simulation;
@@ -124,7 +125,14 @@ struct Frames {
 impl Frames {
     fn write(&mut self, s: &State<2>, label: &str) -> std::io::Result<()> {
         let name = format!("{label}_{:05}.vtu", self.count);
-        write_particles(&self.dir.join(&name), &s.particles, &[])?;
+        let saturation: Vec<f64> = (0..s.particles.len())
+            .map(|i| saturation::fraction_of(s, i))
+            .collect();
+        let extra = [Field {
+            name: "saturation",
+            data: FieldData::Scalar(&saturation),
+        }];
+        write_particles(&self.dir.join(&name), &s.particles, &extra)?;
         self.pvd.add(s.time, format!("particles/{name}"))?;
         self.count += 1;
         Ok(())

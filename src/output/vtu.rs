@@ -123,8 +123,9 @@ pub fn write_vtu(path: &Path, points: &[[f64; 3]], fields: &[Field]) -> io::Resu
 }
 
 /// Builds the standard particle fields: velocity (3 comps), pressure, density, kind (Int: 0 fluid,
-/// 1 wall, 2 dummy), phase (Int), free_surface (Int 0/1), div_position, id (Int), then extra
-/// caller-supplied fields appended.
+/// 1 wall, 2 dummy), phase (Int), free_surface (Int 0/1), div_position, id (Int),
+/// smoothed_density, strain_rate |D|, viscosity µ̃, saturation_time t0 (−1 before the particle
+/// reaches the water), then extra caller-supplied fields appended.
 pub fn write_particles<const D: usize>(
     path: &Path,
     p: &Particles<D>,
@@ -137,6 +138,11 @@ pub fn write_particles<const D: usize>(
     let free_surface: Vec<i32> = p.free_surface.iter().map(|&b| i32::from(b)).collect();
     // Ids are particle counts, far below i32::MAX; VTK readers handle Int32 everywhere.
     let id: Vec<i32> = p.id.iter().map(|&v| v as i32).collect();
+    let saturation_time: Vec<f64> = p
+        .saturation_time
+        .iter()
+        .map(|&t| if t.is_finite() { t } else { -1.0 })
+        .collect();
     let mut fields = vec![
         Field {
             name: "velocity",
@@ -169,6 +175,22 @@ pub fn write_particles<const D: usize>(
         Field {
             name: "id",
             data: FieldData::Int(&id),
+        },
+        Field {
+            name: "smoothed_density",
+            data: FieldData::Scalar(&p.smoothed_density),
+        },
+        Field {
+            name: "strain_rate",
+            data: FieldData::Scalar(&p.strain_rate),
+        },
+        Field {
+            name: "viscosity",
+            data: FieldData::Scalar(&p.viscosity),
+        },
+        Field {
+            name: "saturation_time",
+            data: FieldData::Scalar(&saturation_time),
         },
     ];
     fields.extend_from_slice(extra);
