@@ -125,6 +125,8 @@ pub struct Settings {
     pub shifting_tensile_r: f64,
     pub shifting_tensile_n: i32,
     pub shifting_enabled: bool,
+    /// Phase (material index) not shifted normal to interfaces with other phases.
+    pub shifting_interface_phase: Option<u16>,
     /// η² in units of h² in the Laplacians (0.01).
     pub eta2_h2: f64,
     /// Relaxation of the density-invariant PPE source (0: divergence-free only, as the paper).
@@ -141,6 +143,8 @@ pub struct Settings {
     pub dt_min: f64,
     /// Steps between reorderings of the particle arrays into cell order.
     pub reorder_interval: usize,
+    /// How phase viscosities are blended across interfaces.
+    pub viscosity_blend: crate::physics::phases::ViscosityBlend,
     /// Viscous term: operator, explicit or implicit, and the implicit solve's tolerance.
     pub viscous_operator: viscosity::Operator,
     pub viscous_scheme: viscosity::Scheme,

@@ -144,6 +144,10 @@ fn vtu_reads_back_in_vtk() {
         "free_surface",
         "div_position",
         "id",
+        "smoothed_density",
+        "strain_rate",
+        "viscosity",
+        "saturation_time",
         "extra",
     ];
     assert_eq!(v["names"], serde_json::json!(names));

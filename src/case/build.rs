@@ -174,6 +174,10 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         dx,
         free_surface_threshold: case.free_surface.threshold,
         shifting_band: s.band,
+        shifting_interface_phase: s
+            .interface_phase
+            .as_ref()
+            .map(|name| material_index[name.as_str()]),
         surface_ramp: case.free_surface.ramp,
         shifting_a: s.a,
         shifting_d0_h2: s.d0,
@@ -192,6 +196,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         dt_min: t.dt_min,
         reorder_interval: case.particles.reorder_interval,
         viscous_operator: case.viscous.operator,
+        viscosity_blend: case.viscous.blend,
         viscous_scheme: case.viscous.scheme,
         viscous_tolerance: case.viscous.tolerance,
         viscous_max_iterations: case.viscous.max_iterations,

@@ -1,6 +1,7 @@
 //! The case file: plain serde data, every key documented in `docs/case-format.md`.
 //! Unknown keys are errors everywhere (`deny_unknown_fields`).
 
+use crate::physics::phases::ViscosityBlend;
 use crate::physics::viscosity::{Operator, Scheme};
 use crate::state::WallCondition;
 use serde::{Deserialize, Serialize};
@@ -132,11 +133,15 @@ pub struct ViscousSettings {
     pub tolerance: f64,
     #[serde(default = "defaults::max_iterations")]
     pub max_iterations: usize,
+    /// Blend of phase viscosities across interfaces: paper eq. 28 (arithmetic) or harmonic.
+    #[serde(default = "defaults::viscosity_blend")]
+    pub blend: ViscosityBlend,
 }
 
 impl Default for ViscousSettings {
     fn default() -> Self {
         Self {
+            blend: defaults::viscosity_blend(),
             operator: defaults::viscous_operator(),
             scheme: defaults::viscous_scheme(),
             tolerance: defaults::viscous_tolerance(),
@@ -167,6 +172,10 @@ pub struct ShiftingSettings {
     /// Band above the free-surface threshold (in ∇·r) with tangential-only shifting.
     #[serde(default = "defaults::band")]
     pub band: f64,
+    /// Material whose particles are not shifted normal to an interface with another phase
+    /// (paper §2.6, after Mokos et al. 2017); none by default.
+    #[serde(default)]
+    pub interface_phase: Option<String>,
 }
 
 impl Default for ShiftingSettings {
@@ -179,6 +188,7 @@ impl Default for ShiftingSettings {
             tensile_r: defaults::tensile_r(),
             tensile_n: defaults::tensile_n(),
             band: defaults::band(),
+            interface_phase: None,
         }
     }
 }
@@ -526,6 +536,9 @@ pub mod defaults {
     }
     pub fn viscous_scheme() -> super::Scheme {
         super::Scheme::Explicit
+    }
+    pub fn viscosity_blend() -> super::ViscosityBlend {
+        super::ViscosityBlend::Arithmetic
     }
     pub fn viscous_tolerance() -> f64 {
         1e-8

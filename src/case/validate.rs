@@ -74,6 +74,14 @@ pub fn check(c: &Case) -> Vec<String> {
             p.extend(problems);
         }
     }
+    if let Some(name) = &c.shifting.interface_phase
+        && !c.materials.contains_key(name)
+    {
+        p.push(format!(
+            "shifting.interface_phase = '{name}': no such material (known: {})",
+            names(c)
+        ));
+    }
     if c.materials.is_empty() {
         p.push("materials: at least one material is needed".into());
     }

@@ -4,6 +4,11 @@
 //! of each fluid neighbour's own density, and of its own viscosity law evaluated at i's strain
 //! rate — the same thing when a phase's properties are uniform, and still defined when the
 //! saturation model gives every landslide particle its own density and parameters.
+//!
+//! The paper blends viscosities arithmetically (eq. 28). Across a large viscosity ratio that
+//! stiffens the weak side of the interface; the harmonic blend 1/µ̃_i = Σ_k c̃ᵏ_i/µᵏ adds the
+//! layers' resistances in series, which is exact for shear along the interface. Both are offered
+//! (`phases.viscosity_blend`).
 
 use crate::neighbours::PairList;
 use crate::particles::Kind;
@@ -11,10 +16,25 @@ use crate::physics::saturation;
 use crate::state::State;
 use rayon::prelude::*;
 
+/// How the phase viscosities are blended by the smoothed colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ViscosityBlend {
+    /// µ̃ = Σ c̃ᵏ µᵏ (paper eq. 28).
+    Arithmetic,
+    /// 1/µ̃ = Σ c̃ᵏ/µᵏ.
+    Harmonic,
+}
+
 /// Writes ρ̃ and µ̃ of every fluid particle (walls keep their own density).
 pub fn smooth<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
     let n = s.particles.len();
     let w0 = s.kernel.w(0.0);
+    let harmonic = s.settings.viscosity_blend == ViscosityBlend::Harmonic;
+    // The blended quantity: µ, or its inverse for the harmonic blend (0 stays 0: inviscid).
+    let blended = move |mu: f64| {
+        if harmonic && mu > 0.0 { 1.0 / mu } else { mu }
+    };
     let state = &*s;
     let values: Vec<(f64, f64)> = (0..n)
         .into_par_iter()
@@ -32,7 +52,7 @@ pub fn smooth<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
             let (mut weight, mut rho, mut mu) = (
                 p.volume[i] * w0,
                 p.volume[i] * w0 * p.density[i],
-                p.volume[i] * w0 * own_mu,
+                p.volume[i] * w0 * blended(own_mu),
             );
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
@@ -48,9 +68,17 @@ pub fn smooth<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
                 };
                 weight += wj;
                 rho += wj * p.density[j];
-                mu += wj * mu_j;
+                mu += wj * blended(mu_j);
             }
-            (rho / weight, mu / weight)
+            let mean = mu / weight;
+            (
+                rho / weight,
+                if harmonic && mean > 0.0 {
+                    1.0 / mean
+                } else {
+                    mean
+                },
+            )
         })
         .collect();
     let p = &mut s.particles;

@@ -153,7 +153,7 @@ fn surface_ramp(div_position: f64, threshold: f64, band: f64) -> f64 {
     }
 }
 
-/// Row of wall particle w: p_w − Σ_f ω_f p_f = ∇p_w·Σ_f ω_f (r_w − r_f), with Shepard weights
+/// Row of wall particle w: p_w − Σ_f ω_f p_f = ∇p_w·Σ_f ω_f (ρ̃_f/ρ̃_w)(r_w − r_f), with Shepard weights
 /// ω_f over fluid neighbours and the wall's pressure gradient ρ̃(g_t + a_n n). Exact for the
 /// hydrostatic field, including at a waterline and in corners.
 fn wall_row<const D: usize>(
@@ -171,19 +171,42 @@ fn wall_row<const D: usize>(
         .map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k])
         .sum();
     entries.push((r as u32, 1.0));
+    // Each fluid neighbour continues its pressure with its own density: the wall gradient is
+    // ρ̃_w(g_t + a_n n), so neighbour f uses it scaled by ρ̃_f/ρ̃_w (which keeps a wall beside a
+    // density interface hydrostatic on both sides).
+    let rho_wall: f64 = pairs
+        .range(w)
+        .filter(|&k| p.kind[pairs.neighbour[k] as usize] == Kind::Fluid)
+        .map(|k| {
+            let f = pairs.neighbour[k] as usize;
+            p.volume[f] * pairs.w[k] * p.smoothed_density[f]
+        })
+        .sum::<f64>()
+        / total;
     let mut offset = Vector::<D>::zero();
     for k in pairs.range(w) {
         let f = pairs.neighbour[k] as usize;
         if p.kind[f] == Kind::Fluid {
             let weight = p.volume[f] * pairs.w[k] / total;
             entries.push((row_of[f], -weight));
-            offset += pairs.rij[k] * weight;
+            offset += pairs.rij[k] * (weight * p.smoothed_density[f] / rho_wall);
         }
     }
     wall_gradient[w].dot(&offset)
 }
 
-/// −m_j 8/(ρ_i+ρ_j)² (r_ij·∇W)/(r_ij²+η²) ≥ 0: the Shao & Lo (2003) Laplacian (eq. 8), sign
+/// (ρ̃_i + ρ̃_j)/2, with walls and dummies taking ρ̃_i.
+#[inline]
+fn pair_density<const D: usize>(p: &Particles<D>, i: usize, j: usize) -> f64 {
+    let rho_i = p.smoothed_density[i];
+    if p.kind[j] == Kind::Fluid {
+        0.5 * (rho_i + p.smoothed_density[j])
+    } else {
+        rho_i
+    }
+}
+
+/// −V_j 4/(ρ̃_i+ρ̃_j) (r_ij·∇W)/(r_ij²+η²) ≥ 0: the Shao & Lo (2003) Laplacian (eq. 8), sign
 /// flipped so that the matrix has a positive diagonal.
 #[inline]
 fn laplacian_coefficient<const D: usize>(
@@ -195,14 +218,9 @@ fn laplacian_coefficient<const D: usize>(
     eta2: f64,
 ) -> f64 {
     let r2 = pairs.rij[k].norm_squared();
-    // Walls and dummies stand in for the fluid beside them: they take its smoothed density.
-    let (mass, rho_j) = if p.kind[j] == Kind::Fluid {
-        (p.mass(j), p.smoothed_density[j])
-    } else {
-        (p.volume[j] * p.smoothed_density[i], p.smoothed_density[i])
-    };
-    let rho_sum = p.smoothed_density[i] + rho_j;
-    -mass * 8.0 / (rho_sum * rho_sum) * pairs.f[k] * r2 / (r2 + eta2)
+    // With V_j = m_j/ρ_j this is the paper's m_j 8/(ρ_i+ρ_j)² for one phase; across phases the
+    // pair density matches the pressure gradient's.
+    -p.volume[j] * 2.0 / pair_density(p, i, j) * pairs.f[k] * r2 / (r2 + eta2)
 }
 
 /// ∇·u* over fluid neighbours, plus the approach of the fluid toward walls: a wall neighbour j
@@ -365,18 +383,23 @@ impl<const D: usize> Ppe<D> {
                 if !fills(p, j) {
                     continue;
                 }
-                moment += pairs.rij[k] * laplacian_coefficient(p, pairs, i, j, k, eta2);
+                moment += pairs.rij[k]
+                    * (laplacian_coefficient(p, pairs, i, j, k, eta2) * pair_density(p, i, j));
             }
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
                 if !fills(p, j) {
                     continue;
                 }
-                // Consistency correction: subtracting B_i·∇p_i (with the corrected gradient
-                // written in the same unknowns) makes the operator exact for linear p, so a
-                // hydrostatic field is a discrete solution up to the free surface.
+                // Consistency correction: subtracting B_i·(∇p/ρ)_i, with B_i the first moment
+                // of the density-free coefficients and (∇p/ρ)_i written in the same unknowns
+                // (the pressure-gradient operator), makes the operator exact for linear p, so
+                // a hydrostatic field is a discrete solution up to the free surface. B_i
+                // vanishes in a full support, so at a density interface in the bulk the rows
+                // keep the flux form ∇·(∇p/ρ).
                 let a = laplacian_coefficient(p, pairs, i, j, k, eta2)
-                    + p.volume[j] * moment.dot(&corrected_grad(&l[i], pairs, k));
+                    + p.volume[j] * moment.dot(&corrected_grad(&l[i], pairs, k))
+                        / pair_density(p, i, j);
                 let (col, offset) = if p.kind[j] == Kind::Dummy {
                     let w = p.wall_owner[j] as usize;
                     (row_of[w], walls::dummy_pressure_offset(p, j, wall_gradient))
@@ -496,13 +519,25 @@ fn correct_velocity<const D: usize>(
     p.velocity = new;
 }
 
-/// Pressure gradient ∇p/ρ of fluid particle i over its filled neighbours.
+/// Pressure gradient ∇p/ρ of fluid particle i over its filled neighbours:
+/// Σ_j V_j (p_j − p_i) · 2/(ρ̃_i + ρ̃_j) · L_i ∇_i W_ij. The pair density is the one the PPE's
+/// Shao & Lo coefficients use, so across a density interface the projection stays consistent
+/// (with ρ̃_i alone, a layer of water on a heavier fluid is pushed up); walls take ρ̃_i.
 pub fn pressure_gradient<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
     l: &[Matrix<D>],
     i: usize,
 ) -> Vector<D> {
-    crate::physics::gradient::scalar_gradient(p, pairs, l, |j| p.pressure[j], i)
-        / p.smoothed_density[i]
+    let pi = p.pressure[i];
+    let mut g = Vector::zero();
+    for k in pairs.range(i) {
+        let j = pairs.neighbour[k] as usize;
+        if !fills(p, j) {
+            continue;
+        }
+        g += corrected_grad(&l[i], pairs, k)
+            * (p.volume[j] * (p.pressure[j] - pi) / pair_density(p, i, j));
+    }
+    g
 }

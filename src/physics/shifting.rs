@@ -1,7 +1,8 @@
 //! Compound particle shifting (paper eq. 11, Xenakis 2015): δr = −D ∇C with
 //! D = A h |u| Δt where that exceeds D0 = 0.01 h², and D = D0 below, so shifting never stops
 //! at rest. ∇C carries the anti-clumping term of Lind et al. (2012); near the free surface only
-//! the tangential part is kept; the shift is capped; the velocity is then Taylor-corrected
+//! the tangential part is kept; particles of the case's `interface_phase` lose the component
+//! normal to an interface with another phase (paper §2.6); the shift is capped; the velocity is then Taylor-corrected
 //! (u ← u + δr·∇u) so shifting moves particles through the flow field, not the flow.
 
 use crate::neighbours::PairList;
@@ -15,6 +16,26 @@ use rayon::prelude::*;
 pub struct ShiftStats {
     /// Largest shift this step, in units of dx.
     pub max_shift_dx: f64,
+}
+
+/// Unit normal of the interface at fluid particle i, pointing toward the other phases: the
+/// direction of Σ_j V_j ∇_i W_ij over fluid neighbours of another phase (None if it has none).
+pub fn interface_normal<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    i: usize,
+) -> Option<Vector<D>> {
+    let mut g = Vector::zero();
+    let mut any = false;
+    for k in pairs.range(i) {
+        let j = pairs.neighbour[k] as usize;
+        if p.kind[j] == Kind::Fluid && p.phase[j] != p.phase[i] {
+            g += pairs.rij[k] * (p.volume[j] * pairs.f[k]);
+            any = true;
+        }
+    }
+    let n = g.normalized_or_zero();
+    (any && n != Vector::zero()).then_some(n)
 }
 
 /// Shift vector of fluid particle i (not yet applied).
@@ -42,6 +63,11 @@ fn shift_of<const D: usize>(
         if n == Vector::zero() {
             return Vector::zero();
         }
+        shift -= n * shift.dot(&n);
+    }
+    if st.shifting_interface_phase == Some(p.phase[i])
+        && let Some(n) = interface_normal(p, pairs, i)
+    {
         shift -= n * shift.dot(&n);
     }
     let shift = walls::block_penetration(s, pairs, i, shift, false);

@@ -84,9 +84,11 @@ pub fn move_bodies<const D: usize>(s: &mut State<D>, dt: f64) {
             if kind[i] != Kind::Fluid {
                 let v = velocities[body[i] as usize];
                 if v.norm_squared() > 0.0 {
+                    // The surface point keeps its offset when x wraps across a periodic side.
+                    let offset = *q - *x;
                     *x += v * dt;
-                    *q += v * dt;
                     domain.wrap(x);
+                    *q = *x + offset;
                 }
             }
         });

@@ -9,13 +9,14 @@ mod hydrostatic;
 mod non_newtonian;
 mod operators;
 mod taylor_green;
+mod two_phase;
 
 use crate::case::{self, Case};
 use crate::simulation::Simulation;
 use anyhow::{Context, Result};
 use std::path::Path;
 
-pub const NAMES: [&str; 7] = [
+pub const NAMES: [&str; 8] = [
     "operators",
     "hydrostatic",
     "poiseuille",
@@ -23,6 +24,7 @@ pub const NAMES: [&str; 7] = [
     "taylor_green",
     "dam_break",
     "non_newtonian_channel",
+    "two_phase",
 ];
 
 /// One checked quantity.
@@ -124,6 +126,7 @@ pub fn run(name: &str, out: &Path, fast: bool) -> Result<Report> {
         "taylor_green" => taylor_green::run(out, fast),
         "dam_break" => dam_break::run(out, fast),
         "non_newtonian_channel" => non_newtonian::run(out, fast),
+        "two_phase" => two_phase::run(out, fast),
         other => anyhow::bail!("unknown validation '{other}' (known: {})", NAMES.join(", ")),
     }?;
     let json = serde_json::to_string_pretty(&report)?;
