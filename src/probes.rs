@@ -93,6 +93,30 @@ enum Probe {
         times: Vec<f64>,
         next: usize,
     },
+    SurfaceProfile {
+        x_start: f64,
+        x_end: f64,
+        points: usize,
+        times: Vec<f64>,
+        next: usize,
+    },
+}
+
+/// Whether the next of the sorted profile `times` has been reached (half a step early counts,
+/// so t = 0 is taken at t = 0); advances `next` when it has.
+fn due(times: &[f64], next: &mut usize, time: f64) -> bool {
+    if *next < times.len() && time >= times[*next] - 1e-12 {
+        *next += 1;
+        true
+    } else {
+        false
+    }
+}
+
+fn sorted(times: &[f64]) -> Vec<f64> {
+    let mut t = times.to_vec();
+    t.sort_by(f64::total_cmp);
+    t
 }
 
 struct Running {
@@ -135,20 +159,32 @@ impl Probes {
                     points,
                     times,
                     ..
-                } => {
-                    let mut times = times.clone();
-                    times.sort_by(f64::total_cmp);
-                    (
-                        Probe::Profile {
-                            start: Vector(*start),
-                            end: Vector(*end),
-                            points: *points,
-                            times,
-                            next: 0,
-                        },
-                        &["time_s", "distance_m", "x_m", "y_m", "u_x_m_s", "u_y_m_s"],
-                    )
-                }
+                } => (
+                    Probe::Profile {
+                        start: Vector(*start),
+                        end: Vector(*end),
+                        points: *points,
+                        times: sorted(times),
+                        next: 0,
+                    },
+                    &["time_s", "distance_m", "x_m", "y_m", "u_x_m_s", "u_y_m_s"],
+                ),
+                ProbeSpec::SurfaceProfile {
+                    x_start,
+                    x_end,
+                    points,
+                    times,
+                    ..
+                } => (
+                    Probe::SurfaceProfile {
+                        x_start: *x_start,
+                        x_end: *x_end,
+                        points: *points,
+                        times: sorted(times),
+                        next: 0,
+                    },
+                    &["time_s", "x_m", "elevation_m"],
+                ),
             };
             running.push(Running {
                 probe,
@@ -165,35 +201,51 @@ impl Probes {
                 Probe::Elevation { x } => surface_elevation(s, *x),
                 Probe::Pressure { point } => pressure_at(s, *point),
                 Probe::Front { phase } => front(s, *phase),
-                Probe::Profile { .. } => continue,
+                Probe::Profile { .. } | Probe::SurfaceProfile { .. } => continue,
             };
             r.csv.row(&[s.time, value.unwrap_or(f64::NAN)])?;
         }
         Ok(())
     }
 
-    /// Writes each velocity profile whose next requested time has been reached.
+    /// Writes each profile whose next requested time has been reached.
     pub fn sample_profiles(&mut self, s: &State<2>) -> io::Result<()> {
         for r in &mut self.running {
-            if let Probe::Profile {
-                start,
-                end,
-                points,
-                times,
-                next,
-            } = &mut r.probe
-            {
-                // A profile time counts as reached half a step early, so t = 0 is taken at t = 0.
-                while *next < times.len() && s.time >= times[*next] - 1e-12 {
-                    let length = (*end - *start).norm();
-                    for k in 0..*points {
-                        let f = k as f64 / (*points - 1) as f64;
-                        let q = *start + (*end - *start) * f;
-                        let u = velocity_at(s, q).unwrap_or(Vector([f64::NAN; 2]));
-                        r.csv.row(&[s.time, f * length, q[0], q[1], u[0], u[1]])?;
+            match &mut r.probe {
+                Probe::Profile {
+                    start,
+                    end,
+                    points,
+                    times,
+                    next,
+                } => {
+                    while due(times, next, s.time) {
+                        let length = (*end - *start).norm();
+                        for k in 0..*points {
+                            let f = k as f64 / (*points - 1) as f64;
+                            let q = *start + (*end - *start) * f;
+                            let u = velocity_at(s, q).unwrap_or(Vector([f64::NAN; 2]));
+                            r.csv.row(&[s.time, f * length, q[0], q[1], u[0], u[1]])?;
+                        }
                     }
-                    *next += 1;
                 }
+                Probe::SurfaceProfile {
+                    x_start,
+                    x_end,
+                    points,
+                    times,
+                    next,
+                } => {
+                    while due(times, next, s.time) {
+                        for k in 0..*points {
+                            let f = k as f64 / (*points - 1) as f64;
+                            let x = *x_start + (*x_end - *x_start) * f;
+                            let z = surface_elevation(s, x).unwrap_or(f64::NAN);
+                            r.csv.row(&[s.time, x, z])?;
+                        }
+                    }
+                }
+                _ => {}
             }
         }
         Ok(())

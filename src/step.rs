@@ -184,6 +184,7 @@ pub fn step<const D: usize>(
     let viscous = viscosity::predict(
         s,
         &ws.neighbours.pairs,
+        &ws.correction,
         &ws.strain_tensor,
         dt,
         &mut ws.velocity_star,

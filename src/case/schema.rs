@@ -452,6 +452,15 @@ pub enum ProbeSpec {
         points: usize,
         times: Vec<f64>,
     },
+    /// Free-surface elevation at `points` equally spaced x from `x_start` to `x_end`, at
+    /// chosen times (a deposit or wave profile).
+    SurfaceProfile {
+        name: String,
+        x_start: f64,
+        x_end: f64,
+        points: usize,
+        times: Vec<f64>,
+    },
 }
 
 impl ProbeSpec {
@@ -460,7 +469,8 @@ impl ProbeSpec {
             ProbeSpec::Elevation { name, .. }
             | ProbeSpec::Pressure { name, .. }
             | ProbeSpec::Front { name, .. }
-            | ProbeSpec::VelocityProfile { name, .. } => name,
+            | ProbeSpec::VelocityProfile { name, .. }
+            | ProbeSpec::SurfaceProfile { name, .. } => name,
         }
     }
 }

@@ -180,7 +180,10 @@ pub fn check(c: &Case) -> Vec<String> {
                     names(c)
                 ));
             }
-            ProbeSpec::VelocityProfile { points, .. } if *points < 2 => {
+            ProbeSpec::VelocityProfile { points, .. }
+            | ProbeSpec::SurfaceProfile { points, .. }
+                if *points < 2 =>
+            {
                 p.push(format!(
                     "probe.{k}.points = {points}: a profile needs at least 2 points"
                 ));
@@ -195,6 +198,10 @@ pub fn check(c: &Case) -> Vec<String> {
                 ProbeSpec::Elevation { x, .. } => !(x >= &d.min[0] && x <= &d.max[0]),
                 ProbeSpec::Pressure { point, .. } => !inside(*point),
                 ProbeSpec::VelocityProfile { start, end, .. } => !inside(*start) || !inside(*end),
+                ProbeSpec::SurfaceProfile { x_start, x_end, .. } => {
+                    let within = |x: f64| x >= d.min[0] && x <= d.max[0];
+                    !within(*x_start) || !within(*x_end)
+                }
                 ProbeSpec::Front { .. } => false,
             };
             if outside {

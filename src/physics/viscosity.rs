@@ -14,7 +14,7 @@
 use crate::linalg::{BiCgStab, CsrMatrix, SolveError};
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
-use crate::physics::walls;
+use crate::physics::{pressure, walls};
 use crate::state::{State, WallCondition};
 use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
@@ -140,6 +140,8 @@ fn stress_divergence<const D: usize>(
 #[derive(Debug, Default)]
 pub struct ImplicitSolve<const D: usize> {
     matrix: CsrMatrix,
+    /// Δt ∇pⁿ/ρ of every particle.
+    pressure_force: Vec<Vector<D>>,
     rhs: Vec<Vector<D>>,
     b: Vec<f64>,
     x: Vec<f64>,
@@ -157,6 +159,7 @@ pub struct ViscousStats {
 pub fn predict<const D: usize>(
     s: &State<D>,
     pairs: &PairList<D>,
+    correction: &[Matrix<D>],
     tensor: &[Matrix<D>],
     dt: f64,
     u_star: &mut Vec<Vector<D>>,
@@ -164,7 +167,7 @@ pub fn predict<const D: usize>(
 ) -> Result<ViscousStats, SolveError> {
     let st = &s.settings;
     if st.viscous_scheme == Scheme::Implicit {
-        return predict_implicit(s, pairs, dt, u_star, implicit);
+        return predict_implicit(s, pairs, correction, dt, u_star, implicit);
     }
     let p = &s.particles;
     u_star.resize(p.len(), Vector::zero());
@@ -186,22 +189,37 @@ pub fn predict<const D: usize>(
     Ok(ViscousStats::default())
 }
 
+/// The implicit solve sees the last pressure gradient as a force, and it is added back after:
+/// u* = (I − Δt V)⁻¹(uⁿ + Δt(g − ∇pⁿ/ρ)) + Δt ∇pⁿ/ρ. The projection then only corrects the
+/// pressure increment, so the part of gravity the pressure cannot hold (the corners of a standing
+/// block) is resisted by the viscosity within the step instead of passing through the projection
+/// as an inviscid kick (an incremental pressure correction, van Kan 1986).
 fn predict_implicit<const D: usize>(
     s: &State<D>,
     pairs: &PairList<D>,
+    correction: &[Matrix<D>],
     dt: f64,
     u_star: &mut Vec<Vector<D>>,
     w: &mut ImplicitSolve<D>,
 ) -> Result<ViscousStats, SolveError> {
     let p = &s.particles;
     let n = p.len();
+    w.pressure_force.clear();
+    w.pressure_force.par_extend((0..n).into_par_iter().map(|i| {
+        if p.kind[i] == Kind::Fluid {
+            pressure::pressure_gradient(p, pairs, correction, i) * dt
+        } else {
+            Vector::zero()
+        }
+    }));
+    let pressure_force = &w.pressure_force;
     w.matrix.assemble(n, &mut w.rhs, |i, entries| {
         if p.kind[i] != Kind::Fluid {
             entries.push((i as u32, 1.0));
             return p.velocity[i];
         }
         let mut diag = 1.0;
-        let mut rhs = p.velocity[i] + s.gravity * dt;
+        let mut rhs = p.velocity[i] + s.gravity * dt - pressure_force[i];
         morris_couplings(s, pairs, i, |c| match c {
             Coupling::Fluid { j, c } => {
                 diag += dt * c;
@@ -233,8 +251,8 @@ fn predict_implicit<const D: usize>(
             s.settings.viscous_max_iterations,
         )?;
         iterations += report.iterations;
-        for (u, &x) in u_star.iter_mut().zip(&w.x) {
-            u[c] = x;
+        for ((u, &x), f) in u_star.iter_mut().zip(&w.x).zip(&w.pressure_force) {
+            u[c] = x + f[c];
         }
     }
     Ok(ViscousStats { iterations })

@@ -3,6 +3,7 @@
 //! version that `cargo test` runs.
 
 pub mod analytic;
+mod bingham;
 mod channel;
 mod dam_break;
 mod hydrostatic;
@@ -16,7 +17,7 @@ use crate::simulation::Simulation;
 use anyhow::{Context, Result};
 use std::path::Path;
 
-pub const NAMES: [&str; 8] = [
+pub const NAMES: [&str; 9] = [
     "operators",
     "hydrostatic",
     "poiseuille",
@@ -25,6 +26,7 @@ pub const NAMES: [&str; 8] = [
     "dam_break",
     "non_newtonian_channel",
     "two_phase",
+    "bingham",
 ];
 
 /// One checked quantity.
@@ -127,6 +129,7 @@ pub fn run(name: &str, out: &Path, fast: bool) -> Result<Report> {
         "dam_break" => dam_break::run(out, fast),
         "non_newtonian_channel" => non_newtonian::run(out, fast),
         "two_phase" => two_phase::run(out, fast),
+        "bingham" => bingham::run(out, fast),
         other => anyhow::bail!("unknown validation '{other}' (known: {})", NAMES.join(", ")),
     }?;
     let json = serde_json::to_string_pretty(&report)?;
