@@ -36,6 +36,8 @@ pub struct Particles<const D: usize> {
     pub div_position: Vec<f64>,
     /// ρ̃: density smoothed over the neighbours (paper eqs. 27–28), used in every 1/ρ factor.
     pub smoothed_density: Vec<f64>,
+    /// ∇ρ̃ over fluid neighbours (zero inside one phase).
+    pub density_gradient: Vec<Vector<D>>,
     /// |D| = √(½ D:D) with D = ∇u + ∇uᵀ (paper eq. 17), 1/s.
     pub strain_rate: Vec<f64>,
     /// µ̃: effective dynamic viscosity (rheology, then smoothed as eq. 28), Pa·s.
@@ -90,6 +92,7 @@ impl<const D: usize> Particles<D> {
         self.density.push(p.density);
         self.volume.push(p.volume);
         self.smoothed_density.push(p.density);
+        self.density_gradient.push(Vector::zero());
         self.strain_rate.push(0.0);
         self.viscosity.push(p.viscosity);
         self.saturation_time.push(f64::INFINITY);
@@ -130,6 +133,7 @@ impl<const D: usize> Particles<D> {
         gather(&mut self.density, order);
         gather(&mut self.volume, order);
         gather(&mut self.smoothed_density, order);
+        gather(&mut self.density_gradient, order);
         gather(&mut self.strain_rate, order);
         gather(&mut self.viscosity, order);
         gather(&mut self.saturation_time, order);

@@ -14,6 +14,7 @@ use crate::neighbours::PairList;
 use crate::particles::Kind;
 use crate::physics::saturation;
 use crate::state::State;
+use crate::vector::Vector;
 use rayon::prelude::*;
 
 /// How the phase viscosities are blended by the smoothed colour.
@@ -88,4 +89,26 @@ pub fn smooth<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
             p.viscosity[i] = mu;
         }
     }
+    // ∇ρ̃ = Σ_j V_j (ρ̃_j − ρ̃_i) ∇_i W_ij over fluid neighbours: exactly zero inside one phase.
+    let p = &s.particles;
+    let gradient: Vec<Vector<D>> = (0..n)
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|i| {
+            let mut g = Vector::zero();
+            if p.kind[i] == Kind::Fluid {
+                for k in pairs.range(i) {
+                    let j = pairs.neighbour[k] as usize;
+                    if p.kind[j] == Kind::Fluid {
+                        g += pairs.rij[k]
+                            * (p.volume[j]
+                                * (p.smoothed_density[j] - p.smoothed_density[i])
+                                * pairs.f[k]);
+                    }
+                }
+            }
+            g
+        })
+        .collect();
+    s.particles.density_gradient = gradient;
 }

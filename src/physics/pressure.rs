@@ -153,7 +153,7 @@ fn surface_ramp(div_position: f64, threshold: f64, band: f64) -> f64 {
     }
 }
 
-/// Row of wall particle w: p_w − Σ_f ω_f p_f = ∇p_w·Σ_f ω_f (ρ̃_f/ρ̃_w)(r_w − r_f), with Shepard weights
+/// Row of wall particle w: p_w − Σ_f ω_f p_f = ∇p_w·Σ_f ω_f (ρ_fw/ρ̃_w)(r_w − r_f), with Shepard weights
 /// ω_f over fluid neighbours and the wall's pressure gradient ρ̃(g_t + a_n n). Exact for the
 /// hydrostatic field, including at a waterline and in corners.
 fn wall_row<const D: usize>(
@@ -171,9 +171,9 @@ fn wall_row<const D: usize>(
         .map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k])
         .sum();
     entries.push((r as u32, 1.0));
-    // Each fluid neighbour continues its pressure with its own density: the wall gradient is
-    // ρ̃_w(g_t + a_n n), so neighbour f uses it scaled by ρ̃_f/ρ̃_w (which keeps a wall beside a
-    // density interface hydrostatic on both sides).
+    // Each fluid neighbour continues its pressure to the wall with the density of the path
+    // between them, (ρ̃_f + ρ̃_w)/2: the wall gradient ρ̃_w(g_t + a_n n) is scaled by that over
+    // ρ̃_w, which keeps a wall beside a density interface closer to hydrostatic on both sides.
     let rho_wall: f64 = pairs
         .range(w)
         .filter(|&k| p.kind[pairs.neighbour[k] as usize] == Kind::Fluid)
@@ -189,21 +189,28 @@ fn wall_row<const D: usize>(
         if p.kind[f] == Kind::Fluid {
             let weight = p.volume[f] * pairs.w[k] / total;
             entries.push((row_of[f], -weight));
-            offset += pairs.rij[k] * (weight * p.smoothed_density[f] / rho_wall);
+            offset += pairs.rij[k] * (weight * 0.5 * (p.smoothed_density[f] + rho_wall) / rho_wall);
         }
     }
     wall_gradient[w].dot(&offset)
 }
 
-/// (ρ̃_i + ρ̃_j)/2, with walls and dummies taking ρ̃_i.
+/// The density averaged along the segment from i to j, from the cubic through ρ̃ and ∇ρ̃ at both
+/// ends: (ρ̃_i + ρ̃_j)/2 + (∇ρ̃_i − ∇ρ̃_j)·(r_j − r_i)/12, kept between the two end values. The
+/// pressure difference of a fluid at rest is exactly g times this integral, so using it in the
+/// PPE and the pressure gradient keeps a layered fluid at rest where the endpoint mean would
+/// not. One phase: ρ̃ is uniform and this is ρ. Walls and dummies take ρ̃_i.
 #[inline]
-fn pair_density<const D: usize>(p: &Particles<D>, i: usize, j: usize) -> f64 {
+fn pair_density<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, i: usize, k: usize) -> f64 {
+    let j = pairs.neighbour[k] as usize;
     let rho_i = p.smoothed_density[i];
-    if p.kind[j] == Kind::Fluid {
-        0.5 * (rho_i + p.smoothed_density[j])
-    } else {
-        rho_i
+    if p.kind[j] != Kind::Fluid {
+        return rho_i;
     }
+    let rho_j = p.smoothed_density[j];
+    let path = 0.5 * (rho_i + rho_j)
+        - (p.density_gradient[i] - p.density_gradient[j]).dot(&pairs.rij[k]) / 12.0;
+    path.clamp(rho_i.min(rho_j), rho_i.max(rho_j))
 }
 
 /// −V_j 4/(ρ̃_i+ρ̃_j) (r_ij·∇W)/(r_ij²+η²) ≥ 0: the Shao & Lo (2003) Laplacian (eq. 8), sign
@@ -220,7 +227,7 @@ fn laplacian_coefficient<const D: usize>(
     let r2 = pairs.rij[k].norm_squared();
     // With V_j = m_j/ρ_j this is the paper's m_j 8/(ρ_i+ρ_j)² for one phase; across phases the
     // pair density matches the pressure gradient's.
-    -p.volume[j] * 2.0 / pair_density(p, i, j) * pairs.f[k] * r2 / (r2 + eta2)
+    -p.volume[j] * 2.0 / pair_density(p, pairs, i, k) * pairs.f[k] * r2 / (r2 + eta2)
 }
 
 /// ∇·u* over fluid neighbours, plus the approach of the fluid toward walls: a wall neighbour j
@@ -384,7 +391,8 @@ impl<const D: usize> Ppe<D> {
                     continue;
                 }
                 moment += pairs.rij[k]
-                    * (laplacian_coefficient(p, pairs, i, j, k, eta2) * pair_density(p, i, j));
+                    * (laplacian_coefficient(p, pairs, i, j, k, eta2)
+                        * pair_density(p, pairs, i, k));
             }
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
@@ -399,7 +407,7 @@ impl<const D: usize> Ppe<D> {
                 // keep the flux form ∇·(∇p/ρ).
                 let a = laplacian_coefficient(p, pairs, i, j, k, eta2)
                     + p.volume[j] * moment.dot(&corrected_grad(&l[i], pairs, k))
-                        / pair_density(p, i, j);
+                        / pair_density(p, pairs, i, k);
                 let (col, offset) = if p.kind[j] == Kind::Dummy {
                     let w = p.wall_owner[j] as usize;
                     (row_of[w], walls::dummy_pressure_offset(p, j, wall_gradient))
@@ -537,7 +545,7 @@ pub fn pressure_gradient<const D: usize>(
             continue;
         }
         g += corrected_grad(&l[i], pairs, k)
-            * (p.volume[j] * (p.pressure[j] - pi) / pair_density(p, i, j));
+            * (p.volume[j] * (p.pressure[j] - pi) / pair_density(p, pairs, i, k));
     }
     g
 }

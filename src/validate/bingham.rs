@@ -130,7 +130,7 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     );
 
     let (yields, end): (&[f64], f64) = if fast {
-        (&[50.0, 100.0], 2.0)
+        (&[50.0, 100.0], 3.0)
     } else {
         (&[25.0, 50.0, 100.0], 3.0)
     };

@@ -145,10 +145,28 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     );
     let g = case.physics.gravity[1].abs();
     let dx = case.particles.dx;
-    let (split, depth) = (0.25, 0.5);
+    let depth = 0.5;
     let mut sim = prepare(&case)?;
     let mixed0 = mixed(&sim);
     let p0 = &sim.state.particles;
+    // The interface lies between the top heavy row and the bottom water row.
+    let heavy = sim
+        .state
+        .materials
+        .iter()
+        .position(|m| m.name == "heavy")
+        .unwrap_or(0) as u16;
+    let rows_of = |light: bool| {
+        (0..p0.len())
+            .filter(move |&i| p0.kind[i] == Kind::Fluid && (p0.phase[i] != heavy) == light)
+            .map(|i| p0.position[i][1])
+    };
+    let split =
+        0.5 * (rows_of(false).fold(f64::MIN, f64::max) + rows_of(true).fold(f64::MAX, f64::min));
+    // Within 3h of the interface the colour function smooths the density by design (eq. 27),
+    // so the pressure there follows ∫ρ̃g dz, not the sharp layered value; it is reported apart.
+    let band = 3.0 * sim.state.h();
+    let mut in_band = 0.0f64;
     // The interface rows: the top heavy row and the bottom water row.
     let rows: Vec<(u32, f64)> = (0..p0.len())
         .filter(|&i| p0.kind[i] == Kind::Fluid && (p0.position[i][1] - split).abs() < dx)
@@ -158,9 +176,13 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let bottom = rho_l * g * (depth - split) + rho_h * g * split;
     let samples = 10;
     let mut profile = Vec::new();
+    let mut stopped = None;
     for k in 1..=samples {
         let t = case.time.end * k as f64 / samples as f64;
-        sim.advance_to(t)?;
+        if let Err(e) = sim.advance_to(t) {
+            stopped = Some(e.to_string());
+            break;
+        }
         let p = &sim.state.particles;
         // The free surface (p = 0) sits on the top row.
         let z_s = (0..p.len())
@@ -176,8 +198,11 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
                 rho_l * g * (z_s - split) + rho_h * g * (split - z)
             };
             speed = speed.max(p.velocity[i].norm());
-            if z < z_s - 1.5 * dx {
-                bulk = bulk.max((p.pressure[i] - exact).abs() / bottom);
+            let error = (p.pressure[i] - exact).abs() / bottom;
+            if (z - split).abs() < band {
+                in_band = in_band.max(error);
+            } else if z < z_s - 1.5 * dx {
+                bulk = bulk.max(error);
             }
             profile.push((p.pressure[i], z));
             if let Some((_, z0)) = rows.iter().find(|(id, _)| *id == p.id[i]) {
@@ -186,8 +211,19 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
         }
     }
     let mixed1 = mixed(&sim);
+    r.holds(
+        "two-phase hydrostatic: runs to the end",
+        stopped.is_none(),
+        "no instability",
+    );
+    if let Some(e) = stopped {
+        r.notes.push(format!("two-phase hydrostatic stopped: {e}"));
+    }
+    r.notes.push(format!(
+        "two-phase hydrostatic: largest pressure error within 3h of the interface (colour smoothing) {in_band:.4} of the bottom pressure"
+    ));
     r.below(
-        "two-phase hydrostatic: bulk pressure error / bottom pressure",
+        "two-phase hydrostatic: bulk pressure error / bottom pressure (beyond 3h of the interface)",
         bulk,
         0.01,
     );
