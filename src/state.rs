@@ -6,6 +6,7 @@ use crate::neighbours::Domain;
 use crate::particles::Particles;
 use crate::physics::rheology::ViscosityLaw;
 use crate::physics::viscosity;
+use crate::physics::wall_motion::WallMotion;
 use crate::vector::Vector;
 
 /// A fluid material (one phase): its density and its rheology, and optionally how both change
@@ -96,12 +97,12 @@ pub enum WallCondition {
     FreeSlip,
 }
 
-/// A rigid wall body: its boundary condition and its (constant) velocity.
+/// A rigid wall body: its boundary condition and its prescribed motion.
 #[derive(Clone, Debug)]
 pub struct WallBody {
     pub name: String,
     pub condition: WallCondition,
-    pub velocity: Vector<2>,
+    pub motion: WallMotion,
 }
 
 /// Numerical settings of the step (all case-overridable).
@@ -164,6 +165,9 @@ pub struct State<const D: usize> {
     pub settings: Settings,
     pub time: f64,
     pub step: u64,
+    /// The time wall velocities are read at: during a step the step's end time tⁿ⁺¹ (the state
+    /// the PPE and viscous terms aim for), otherwise `time`.
+    pub wall_clock: f64,
 }
 
 impl<const D: usize> State<D> {
@@ -173,9 +177,9 @@ impl<const D: usize> State<D> {
     pub fn eta2(&self) -> f64 {
         self.settings.eta2_h2 * self.kernel.h * self.kernel.h
     }
-    /// Wall velocity as a D-vector (walls are defined in the x–z plane).
+    /// Wall velocity as a D-vector (walls are defined in the x–z plane), at `wall_clock`.
     pub fn wall_velocity(&self, body: u16) -> Vector<D> {
-        let v = self.walls[body as usize].velocity;
+        let v = self.walls[body as usize].motion.velocity(self.wall_clock);
         Vector::from_fn(|k| if k < 2 { v[k] } else { 0.0 })
     }
 }

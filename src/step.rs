@@ -153,6 +153,8 @@ pub fn step<const D: usize>(
         });
     }
     dt = dt.min(max_dt);
+    // Wall velocities within the step are those at its end, the state the projection aims for.
+    s.wall_clock = s.time + dt;
     walls::impose_velocity(s);
     ws.position_old.clone_from(&s.particles.position);
     ws.velocity_old.clone_from(&s.particles.velocity);
@@ -251,6 +253,7 @@ pub fn step<const D: usize>(
 
     check_finite(s)?;
     s.time += dt;
+    s.wall_clock = s.time;
     s.step += 1;
     Ok(StepStats {
         dt,

@@ -74,3 +74,13 @@ fn bingham_slump_stops_with_a_monotone_deposit_and_a_block_slumps_past_yield() {
     let report = check("bingham");
     assert!(passes_except(&report, &["block rho g H / tau_y = 1"]));
 }
+
+#[test]
+fn piston_moves_exactly_as_eq_30_and_makes_the_simple_wave() {
+    assert!(check("piston").passed());
+}
+
+#[test]
+fn block_on_a_free_slip_slope_accelerates_at_g_sin_45() {
+    assert!(check("free_slip_slope").passed());
+}

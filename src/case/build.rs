@@ -2,10 +2,11 @@
 //! domain and settings.
 
 use super::geometry::{self, Polyline};
-use super::schema::{Case, VelocityField};
+use super::schema::{Case, MotionSpec, VelocityField, WallSpec};
 use crate::kernel::Quintic;
 use crate::neighbours::Domain;
 use crate::particles::{Kind, NewParticle, Particles};
+use crate::physics::wall_motion::WallMotion;
 use crate::state::{Material, Settings, State, WallBody};
 use crate::vector::Vector;
 use std::collections::{HashMap, HashSet};
@@ -40,6 +41,39 @@ fn velocity_at(field: &Option<VelocityField>, p: Vector<2>) -> Vector<2> {
     }
 }
 
+fn motion_of(spec: &WallSpec) -> WallMotion {
+    let unit = |d: &[f64; 2]| {
+        let n = d[0].hypot(d[1]);
+        [d[0] / n, d[1] / n]
+    };
+    match &spec.motion {
+        None => WallMotion::Constant {
+            velocity: spec.velocity,
+        },
+        Some(MotionSpec::DoubleSine {
+            direction,
+            peak,
+            period,
+            start,
+        }) => WallMotion::DoubleSine {
+            direction: unit(direction),
+            peak: *peak,
+            period: *period,
+            start: *start,
+        },
+        Some(MotionSpec::Table {
+            direction,
+            times,
+            speeds,
+            ..
+        }) => WallMotion::Table {
+            direction: unit(direction),
+            times: times.clone(),
+            speeds: speeds.clone(),
+        },
+    }
+}
+
 pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
     let dx = case.particles.dx;
     let volume = dx * dx;
@@ -67,17 +101,19 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
     let wall_density = materials[wall_material as usize].density;
     let mut walls = Vec::new();
     for (body, (spec, line)) in case.wall.iter().zip(&polylines).enumerate() {
+        let motion = motion_of(spec);
+        let initial = motion.velocity(0.0);
         walls.push(WallBody {
             name: spec.name.clone(),
             condition: spec.condition,
-            velocity: Vector(spec.velocity),
+            motion,
         });
         for (position, layer, foot, normal) in line.wall_points(dx, spec.layers) {
             particles.push(NewParticle {
                 kind: if layer == 0 { Kind::Wall } else { Kind::Dummy },
                 phase: wall_material,
                 position,
-                velocity: Vector(spec.velocity),
+                velocity: Vector(initial),
                 density: wall_density,
                 volume,
                 viscosity: 0.0,
@@ -211,6 +247,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         settings,
         time: 0.0,
         step: 0,
+        wall_clock: 0.0,
     };
     Ok((state, report))
 }

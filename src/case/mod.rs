@@ -76,13 +76,61 @@ pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Case, CaseErro
     Ok(case)
 }
 
-/// Reads, overrides and checks a case file.
+/// Reads, overrides and checks a case file; tabulated wall motions given as a `file` are read
+/// relative to the case file.
 pub fn load(path: &Path, sets: &[String]) -> Result<Case, CaseError> {
     let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
         path: path.display().to_string(),
         source,
     })?;
-    parse(&text, &path.display().to_string(), sets)
+    let mut case = parse(&text, &path.display().to_string(), sets)?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let origin = path.display().to_string();
+    let mut problems = Vec::new();
+    for (k, wall) in case.wall.iter_mut().enumerate() {
+        if let Some(schema::MotionSpec::Table {
+            times,
+            speeds,
+            file: Some(file),
+            ..
+        }) = &mut wall.motion
+        {
+            match read_speed_table(&dir.join(file.as_str())) {
+                Ok((t, v)) => (*times, *speeds) = (t, v),
+                Err(e) => problems.push(format!("wall.{k}.motion.file = '{file}': {e}")),
+            }
+        }
+    }
+    problems.extend(validate::check(&case));
+    if !problems.is_empty() {
+        return Err(CaseError::Invalid {
+            path: origin,
+            problems,
+        });
+    }
+    Ok(case)
+}
+
+/// (time, speed) rows of a CSV with one header row.
+fn read_speed_table(path: &Path) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+    let (mut times, mut speeds) = (Vec::new(), Vec::new());
+    for (n, line) in text.lines().enumerate().skip(1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let parse = |s: &str| {
+            s.parse::<f64>()
+                .map_err(|_| format!("line {}: '{s}' is not a number", n + 1))
+        };
+        if fields.len() < 2 {
+            return Err(format!("line {}: expected time_s,speed_m_s", n + 1));
+        }
+        times.push(parse(fields[0])?);
+        speeds.push(parse(fields[1])?);
+    }
+    Ok((times, speeds))
 }
 
 /// Line number (1-based) where the last segment of a dotted key is assigned, if unique enough.

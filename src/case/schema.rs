@@ -409,6 +409,34 @@ pub struct WallSpec {
     /// Constant wall velocity in m/s.
     #[serde(default)]
     pub velocity: [f64; 2],
+    /// Prescribed motion instead of a constant velocity.
+    #[serde(default)]
+    pub motion: Option<MotionSpec>,
+}
+
+/// A wall body's prescribed motion along a direction (normalised when built).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MotionSpec {
+    /// The paper's piston, eq. 30: peak speed U (m/s), period T (s), from `start` (s).
+    DoubleSine {
+        direction: [f64; 2],
+        peak: f64,
+        period: f64,
+        #[serde(default)]
+        start: f64,
+    },
+    /// Speed (m/s) interpolated between rows of (time, speed): given inline, or read from the
+    /// CSV `file` (relative to the case file; header row, columns time_s, speed_m_s).
+    Table {
+        direction: [f64; 2],
+        #[serde(default)]
+        times: Vec<f64>,
+        #[serde(default)]
+        speeds: Vec<f64>,
+        #[serde(default)]
+        file: Option<String>,
+    },
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]

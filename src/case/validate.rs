@@ -2,7 +2,7 @@
 //! reason.
 
 use super::geometry;
-use super::schema::{Case, ProbeSpec, Shape, VelocityField};
+use super::schema::{Case, MotionSpec, ProbeSpec, Shape, VelocityField};
 
 pub fn check(c: &Case) -> Vec<String> {
     let mut p = Vec::new();
@@ -72,6 +72,67 @@ pub fn check(c: &Case) -> Vec<String> {
     for (name, m) in &c.materials {
         if let Err(problems) = super::materials::material(name, m) {
             p.extend(problems);
+        }
+    }
+    for (k, w) in c.wall.iter().enumerate() {
+        let Some(motion) = &w.motion else { continue };
+        if w.velocity != [0.0, 0.0] {
+            p.push(format!(
+                "wall.{k}: both velocity and motion are given; use one"
+            ));
+        }
+        let direction = match motion {
+            MotionSpec::DoubleSine { direction, .. } | MotionSpec::Table { direction, .. } => {
+                direction
+            }
+        };
+        let length = direction[0].hypot(direction[1]);
+        if !length.is_finite() || length == 0.0 {
+            p.push(format!(
+                "wall.{k}.motion.direction = {direction:?}: must be a non-zero vector"
+            ));
+        }
+        match motion {
+            MotionSpec::DoubleSine {
+                peak,
+                period,
+                start,
+                ..
+            } => {
+                if !(period.is_finite() && *period > 0.0) {
+                    p.push(format!(
+                        "wall.{k}.motion.period = {period}: must be a positive time (s)"
+                    ));
+                }
+                if !peak.is_finite() || !start.is_finite() {
+                    p.push(format!(
+                        "wall.{k}.motion: peak = {peak}, start = {start}: must be finite"
+                    ));
+                }
+            }
+            MotionSpec::Table {
+                times,
+                speeds,
+                file,
+                ..
+            } => {
+                if file.is_some() && times.is_empty() {
+                    // Read by `case::load`, which checks again.
+                } else if times.len() != speeds.len() || times.len() < 2 {
+                    p.push(format!(
+                        "wall.{k}.motion: {} times and {} speeds: a table needs at least 2 rows of each",
+                        times.len(),
+                        speeds.len()
+                    ));
+                } else {
+                    if times.windows(2).any(|t| t[1] <= t[0]) {
+                        p.push(format!("wall.{k}.motion.times: must increase strictly"));
+                    }
+                    if times.iter().chain(speeds).any(|v| !v.is_finite()) {
+                        p.push(format!("wall.{k}.motion: times and speeds must be finite"));
+                    }
+                }
+            }
         }
     }
     if let Some(name) = &c.shifting.interface_phase

@@ -12,4 +12,5 @@ pub mod shifting;
 pub mod strain_rate;
 pub mod timestep;
 pub mod viscosity;
+pub mod wall_motion;
 pub mod walls;

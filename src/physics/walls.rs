@@ -68,10 +68,16 @@ pub fn velocity_seen_by<const D: usize>(s: &State<D>, i: usize, j: usize) -> Vec
     }
 }
 
-/// Moves wall bodies with their prescribed velocity.
+/// Moves wall bodies by the exact displacement of their prescribed motion over the step.
 pub fn move_bodies<const D: usize>(s: &mut State<D>, dt: f64) {
-    let velocities: Vec<Vector<D>> = (0..s.walls.len())
-        .map(|b| s.wall_velocity(b as u16))
+    let (t0, t1) = (s.time, s.time + dt);
+    let steps: Vec<Vector<D>> = s
+        .walls
+        .iter()
+        .map(|w| {
+            let d = w.motion.displacement(t0, t1);
+            Vector::from_fn(|k| if k < 2 { d[k] } else { 0.0 })
+        })
         .collect();
     let domain = s.domain;
     let p = &mut s.particles;
@@ -82,11 +88,11 @@ pub fn move_bodies<const D: usize>(s: &mut State<D>, dt: f64) {
         .enumerate()
         .for_each(|(i, (x, q))| {
             if kind[i] != Kind::Fluid {
-                let v = velocities[body[i] as usize];
-                if v.norm_squared() > 0.0 {
+                let d = steps[body[i] as usize];
+                if d.norm_squared() > 0.0 {
                     // The surface point keeps its offset when x wraps across a periodic side.
                     let offset = *q - *x;
-                    *x += v * dt;
+                    *x += d;
                     domain.wrap(x);
                     *q = *x + offset;
                 }

@@ -7,6 +7,7 @@ mod bingham;
 mod channel;
 mod dam_break;
 mod hydrostatic;
+mod moving_walls;
 mod non_newtonian;
 mod operators;
 mod taylor_green;
@@ -17,7 +18,7 @@ use crate::simulation::Simulation;
 use anyhow::{Context, Result};
 use std::path::Path;
 
-pub const NAMES: [&str; 9] = [
+pub const NAMES: [&str; 11] = [
     "operators",
     "hydrostatic",
     "poiseuille",
@@ -27,6 +28,8 @@ pub const NAMES: [&str; 9] = [
     "non_newtonian_channel",
     "two_phase",
     "bingham",
+    "piston",
+    "free_slip_slope",
 ];
 
 /// One checked quantity.
@@ -130,6 +133,8 @@ pub fn run(name: &str, out: &Path, fast: bool) -> Result<Report> {
         "non_newtonian_channel" => non_newtonian::run(out, fast),
         "two_phase" => two_phase::run(out, fast),
         "bingham" => bingham::run(out, fast),
+        "piston" => moving_walls::piston(out, fast),
+        "free_slip_slope" => moving_walls::free_slip_slope(out, fast),
         other => anyhow::bail!("unknown validation '{other}' (known: {})", NAMES.join(", ")),
     }?;
     let json = serde_json::to_string_pretty(&report)?;
