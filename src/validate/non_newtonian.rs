@@ -178,6 +178,20 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
             }
         }
     }
+    // The stress-divergence operator of eq. 15, for comparison, on the model it can run
+    // explicitly at an affordable step.
+    let mut sets = model_sets(&MODELS[1]);
+    sets.extend([
+        "viscous.scheme=explicit".to_string(),
+        "viscous.operator=stress_divergence".to_string(),
+        "particles.dx=1e-3".to_string(),
+    ]);
+    let (o, _, _, _) = run_one(&sets, until)?;
+    r.below(
+        "profile L2 error: power law n = 1.5, stress divergence (eq. 15), explicit, dx = 2H/20",
+        o.error,
+        0.03,
+    );
     r.notes.extend(timing);
     if !fast {
         let png = "non_newtonian_profiles.png".to_string();
