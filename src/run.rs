@@ -34,15 +34,15 @@ pub enum RunError {
         "output folder {0} exists and is not empty; pass --force to overwrite it or choose another --out"
     )]
     OutputExists(PathBuf),
-    #[error("cannot write output in {path}: {source}")]
+    #[error("cannot write output in {path}: {cause}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     #[error("{0}")]
     Setup(String),
-    #[error("the run stopped: {source} (last good frame and summary are in {out})")]
-    Step { source: StepError, out: PathBuf },
+    #[error("the run stopped: {cause} (last good frame and summary are in {out})")]
+    Step { cause: StepError, out: PathBuf },
 }
 
 /// Per-limit counts of the time-step constraint that set Δt.
@@ -94,9 +94,9 @@ fn fluid_totals(s: &State<2>, pairs: &PairList<2>) -> (f64, f64) {
 
 /// Prepares the output folder: refuses a non-empty one unless forced.
 fn prepare_output(opts: &RunOptions) -> Result<(), RunError> {
-    let io = |source| RunError::Io {
+    let io = |cause| RunError::Io {
         path: opts.out.clone(),
-        source,
+        cause,
     };
     if opts.out.exists() {
         let non_empty = std::fs::read_dir(&opts.out).map_err(io)?.next().is_some();
@@ -148,9 +148,9 @@ pub fn run(
 ) -> Result<Summary, RunError> {
     prepare_output(opts)?;
     let out = opts.out.clone();
-    let io = |source| RunError::Io {
+    let io = |cause| RunError::Io {
         path: out.clone(),
-        source,
+        cause,
     };
     let resolved =
         serde_json::to_string_pretty(case).map_err(|e| RunError::Setup(e.to_string()))?;
@@ -292,12 +292,12 @@ pub fn run(
             write_summary(&out, &summary).map_err(io)?;
             Ok(summary)
         }
-        Err(source) => {
+        Err(cause) => {
             // Keep the failing sim.state for inspection next to the last good frame.
             let _ = frames.write(&sim.state, "failed");
-            summary.error = Some(source.to_string());
+            summary.error = Some(cause.to_string());
             write_summary(&out, &summary).map_err(io)?;
-            Err(RunError::Step { source, out })
+            Err(RunError::Step { cause, out })
         }
     }
 }

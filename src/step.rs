@@ -69,23 +69,23 @@ pub struct StageSeconds {
 
 #[derive(Debug, thiserror::Error)]
 pub enum StepError {
-    #[error("step {step} at t = {time:.6} s: {source}")]
+    #[error("step {step} at t = {time:.6} s: {cause}")]
     OutsideDomain {
         step: u64,
         time: f64,
-        source: OutsideDomain,
+        cause: OutsideDomain,
     },
-    #[error("step {step} at t = {time:.6} s: implicit viscous solve failed: {source}")]
+    #[error("step {step} at t = {time:.6} s: implicit viscous solve failed: {cause}")]
     Viscous {
         step: u64,
         time: f64,
-        source: SolveError,
+        cause: SolveError,
     },
-    #[error("step {step} at t = {time:.6} s: pressure Poisson equation failed: {source}")]
+    #[error("step {step} at t = {time:.6} s: pressure Poisson equation failed: {cause}")]
     Pressure {
         step: u64,
         time: f64,
-        source: SolveError,
+        cause: SolveError,
     },
     #[error(
         "step {step} at t = {time:.6} s: time step {dt:.3e} s fell below the floor {floor:.3e} s (limited by {limit:?})"
@@ -110,7 +110,7 @@ pub enum StepError {
 /// Stores particles in cell order, so that neighbours are close in memory.
 pub fn reorder<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>) -> Result<(), StepError> {
     let (step, time) = (s.step, s.time);
-    let outside = |source| StepError::OutsideDomain { step, time, source };
+    let outside = |cause| StepError::OutsideDomain { step, time, cause };
     let p = &mut s.particles;
     ws.neighbours
         .rebuild(&p.position, &p.kind, &s.kernel)
@@ -132,10 +132,10 @@ pub fn step<const D: usize>(
 ) -> Result<StepStats, StepError> {
     let started = Instant::now();
     let (step_no, time) = (s.step, s.time);
-    let outside = |source| StepError::OutsideDomain {
+    let outside = |cause| StepError::OutsideDomain {
         step: step_no,
         time,
-        source,
+        cause,
     };
     if s.settings.reorder_interval > 0 && s.step % s.settings.reorder_interval as u64 == 0 {
         reorder(s, ws)?;
@@ -192,10 +192,10 @@ pub fn step<const D: usize>(
         &mut ws.velocity_star,
         &mut ws.viscous,
     )
-    .map_err(|source| StepError::Viscous {
+    .map_err(|cause| StepError::Viscous {
         step: step_no,
         time,
-        source,
+        cause,
     })?;
     let t0 = Instant::now();
     let ppe = ws
@@ -207,10 +207,10 @@ pub fn step<const D: usize>(
             &ws.velocity_star,
             dt,
         )
-        .map_err(|source| StepError::Pressure {
+        .map_err(|cause| StepError::Pressure {
             step: step_no,
             time,
-            source,
+            cause,
         })?;
     let ppe_seconds = t0.elapsed().as_secs_f64();
 

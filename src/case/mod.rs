@@ -14,11 +14,8 @@ use std::path::Path;
 
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
-    #[error("cannot read case file {path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    #[error("cannot read case file {path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
     #[error("{path}: TOML syntax error: {message}")]
     Syntax { path: String, message: String },
     #[error(transparent)]
@@ -79,9 +76,9 @@ pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Case, CaseErro
 /// Reads, overrides and checks a case file; tabulated wall motions given as a `file` are read
 /// relative to the case file.
 pub fn load(path: &Path, sets: &[String]) -> Result<Case, CaseError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
+    let text = std::fs::read_to_string(path).map_err(|cause| CaseError::Io {
         path: path.display().to_string(),
-        source,
+        cause,
     })?;
     let mut case = parse(&text, &path.display().to_string(), sets)?;
     let dir = path.parent().unwrap_or(Path::new("."));
