@@ -33,14 +33,19 @@ fn every_case_key_is_documented() {
         }
     }
     // Values of `kind` tags and material names are data, not keys.
-    let materials: BTreeSet<&str> = ["water", "fluid", "lower", "upper", "heavy", "block", "slurry"]
-        .into_iter()
-        .collect();
+    let materials: BTreeSet<&str> = [
+        "water", "fluid", "lower", "upper", "heavy", "block", "slurry",
+    ]
+    .into_iter()
+    .collect();
     let missing: Vec<&String> = all
         .iter()
         .filter(|k| !materials.contains(k.as_str()))
         .filter(|k| !doc.contains(&format!("`{k}`")) && !doc.contains(&format!("[{k}]")))
         .collect();
-    assert!(missing.is_empty(), "keys missing from docs/case-format.md: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "keys missing from docs/case-format.md: {missing:?}"
+    );
     assert!(all.len() > 60, "only {} keys seen", all.len());
 }

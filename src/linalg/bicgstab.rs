@@ -104,13 +104,22 @@ impl BiCgStab {
         }
         self.r_hat.copy_from_slice(&self.r);
         let (mut rho, mut alpha, mut omega) = (1.0, 1.0, 1.0);
+        let mut restarts = 0;
         for it in 1..=max_iterations {
-            let rho_new = dot(&self.r_hat, &self.r);
+            let mut rho_new = dot(&self.r_hat, &self.r);
             if rho_new == 0.0 || omega == 0.0 {
-                return Err(SolveError::Breakdown {
-                    iteration: it,
-                    relative_residual: res,
-                });
+                // A (near-)breakdown of the recurrence, not of the problem: restart from the
+                // true residual with a fresh shadow vector, a few times before giving up.
+                if restarts == MAX_RESTARTS {
+                    return Err(SolveError::Breakdown {
+                        iteration: it,
+                        relative_residual: res,
+                    });
+                }
+                restarts += 1;
+                self.restart(a, b, x, restarts);
+                (rho, alpha, omega) = (1.0, 1.0, 1.0);
+                rho_new = dot(&self.r_hat, &self.r);
             }
             let beta = (rho_new / rho) * (alpha / omega);
             rho = rho_new;
@@ -129,10 +138,16 @@ impl BiCgStab {
             a.mul(&self.y, &mut self.v);
             let rv = dot(&self.r_hat, &self.v);
             if rv == 0.0 {
-                return Err(SolveError::Breakdown {
-                    iteration: it,
-                    relative_residual: res,
-                });
+                if restarts == MAX_RESTARTS {
+                    return Err(SolveError::Breakdown {
+                        iteration: it,
+                        relative_residual: res,
+                    });
+                }
+                restarts += 1;
+                self.restart(a, b, x, restarts);
+                (rho, alpha, omega) = (1.0, 1.0, 1.0);
+                continue;
             }
             alpha = rho / rv;
             // s = r − α v
@@ -193,6 +208,54 @@ impl BiCgStab {
             relative_residual: res,
             tolerance,
         })
+    }
+}
+
+impl BiCgStab {
+    /// r = b − A x, search directions cleared, and a new shadow vector: r plus a deterministic
+    /// perturbation of half its size (r̂ = r alone would repeat a breakdown that happens before x
+    /// has moved).
+    fn restart(&mut self, a: &CsrMatrix, b: &[f64], x: &[f64], restart: usize) {
+        a.mul(x, &mut self.r);
+        self.r.par_iter_mut().zip(b).for_each(|(r, b)| *r = b - *r);
+        let scale = 0.5 * norm(&self.r) / (self.r.len() as f64).sqrt();
+        self.r_hat
+            .par_iter_mut()
+            .zip(&self.r)
+            .enumerate()
+            .for_each(|(i, (h, r))| {
+                // A fixed hash of (row, restart) mapped to [−1, 1].
+                let k = (i as u64 ^ (restart as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+                    .wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                let unit = (k >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+                *h = r + scale * unit;
+            });
+        self.p.iter_mut().for_each(|v| *v = 0.0);
+        self.v.iter_mut().for_each(|v| *v = 0.0);
+    }
+}
+
+/// Restarts allowed after a breakdown of the recurrence before the solve is reported as failed.
+const MAX_RESTARTS: usize = 5;
+
+#[cfg(test)]
+mod breakdown_tests {
+    use super::*;
+
+    #[test]
+    fn a_breakdown_of_the_recurrence_restarts_instead_of_failing() {
+        // With b = (1, 1), r̂·A M⁻¹ r = 0 exactly at the first iteration.
+        let a = CsrMatrix::from_dense(&[vec![1.0, -2.0], vec![0.0, 1.0]]);
+        let b = [1.0, 1.0];
+        let mut x = [0.0, 0.0];
+        let report = BiCgStab::default()
+            .solve(&a, &b, &mut x, 1e-12, 50)
+            .expect("restarted and converged");
+        assert!(report.relative_residual <= 1e-12);
+        assert!(
+            (x[0] - 3.0).abs() < 1e-10 && (x[1] - 1.0).abs() < 1e-10,
+            "{x:?}"
+        );
     }
 }
 
