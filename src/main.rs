@@ -132,7 +132,7 @@ fn real_main() -> Result<()> {
                 );
             }
             println!(
-                "  dx = {} m, h = {} m, domain {:?} – {:?}, periodic {:?}",
+                "  dx = {} m, h = {:.6} m, domain {:?} – {:?}, periodic {:?}",
                 c.particles.dx,
                 state.h(),
                 state.domain.min.0,
