@@ -172,8 +172,8 @@ fn wall_row<const D: usize>(
         .sum();
     entries.push((r as u32, 1.0));
     // Each fluid neighbour continues its pressure to the wall with the density of the path
-    // between them, (ρ̃_f + ρ̃_w)/2: the wall gradient ρ̃_w(g_t + a_n n) is scaled by that over
-    // ρ̃_w, which keeps a wall beside a density interface closer to hydrostatic on both sides.
+    // between them: the wall gradient ρ̃_w(g_t + a_n n) is scaled by that over ρ̃_w, which keeps
+    // a wall beside a density interface hydrostatic on both sides.
     let rho_wall: f64 = pairs
         .range(w)
         .filter(|&k| p.kind[pairs.neighbour[k] as usize] == Kind::Fluid)
@@ -189,7 +189,9 @@ fn wall_row<const D: usize>(
         if p.kind[f] == Kind::Fluid {
             let weight = p.volume[f] * pairs.w[k] / total;
             entries.push((row_of[f], -weight));
-            offset += pairs.rij[k] * (weight * 0.5 * (p.smoothed_density[f] + rho_wall) / rho_wall);
+            // Density at the midpoint of the path from f to the wall, from f's ρ̃ and ∇ρ̃.
+            let path = p.smoothed_density[f] + 0.5 * p.density_gradient[f].dot(&pairs.rij[k]);
+            offset += pairs.rij[k] * (weight * path / rho_wall);
         }
     }
     wall_gradient[w].dot(&offset)
@@ -199,13 +201,16 @@ fn wall_row<const D: usize>(
 /// ends: (ρ̃_i + ρ̃_j)/2 + (∇ρ̃_i − ∇ρ̃_j)·(r_j − r_i)/12, kept between the two end values. The
 /// pressure difference of a fluid at rest is exactly g times this integral, so using it in the
 /// PPE and the pressure gradient keeps a layered fluid at rest where the endpoint mean would
-/// not. One phase: ρ̃ is uniform and this is ρ. Walls and dummies take ρ̃_i.
+/// not. One phase: ρ̃ is uniform and this is ρ.
 #[inline]
 fn pair_density<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, i: usize, k: usize) -> f64 {
     let j = pairs.neighbour[k] as usize;
     let rho_i = p.smoothed_density[i];
     if p.kind[j] != Kind::Fluid {
-        return rho_i;
+        // A wall stands in for the fluid beside i: the density halfway along the path, from
+        // i's ρ̃ and ∇ρ̃ (ρ̃_i itself inside one phase).
+        let path = rho_i - 0.5 * p.density_gradient[i].dot(&pairs.rij[k]);
+        return path.clamp(0.5 * rho_i, 2.0 * rho_i);
     }
     let rho_j = p.smoothed_density[j];
     let path = 0.5 * (rho_i + rho_j)
@@ -530,7 +535,7 @@ fn correct_velocity<const D: usize>(
 /// Pressure gradient ∇p/ρ of fluid particle i over its filled neighbours:
 /// Σ_j V_j (p_j − p_i) · 2/(ρ̃_i + ρ̃_j) · L_i ∇_i W_ij. The pair density is the one the PPE's
 /// Shao & Lo coefficients use, so across a density interface the projection stays consistent
-/// (with ρ̃_i alone, a layer of water on a heavier fluid is pushed up); walls take ρ̃_i.
+/// (with ρ̃_i alone, a layer of water on a heavier fluid is pushed up); walls take the density halfway to them.
 pub fn pressure_gradient<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
