@@ -149,7 +149,10 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
             let mut sets = model_sets(m);
             sets.push(format!("viscous.scheme={scheme}"));
             sets.push(format!("particles.dx={dx}"));
-            let (o, law, g, dx) = run_one(&sets, until)?;
+            // An explicit stiff run takes about 2e5 steps per 0.5 s; the implicit runs show the
+            // profile steady to 0.1 % by then, so the explicit ones stop there.
+            let end = if scheme == "explicit" && stiff { 0.5 } else { until };
+            let (o, law, g, dx) = run_one(&sets, end)?;
             let tag = format!("{}, {scheme}, dx = 2H/{:.0}", m.label, 2.0 * H / dx);
             r.below(format!("profile L2 error: {tag}"), o.error, 0.03);
             if let Some(y0) = m.plug {
