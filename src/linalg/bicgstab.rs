@@ -108,16 +108,8 @@ impl BiCgStab {
         for it in 1..=max_iterations {
             let mut rho_new = dot(&self.r_hat, &self.r);
             if rho_new == 0.0 || omega == 0.0 {
-                // A (near-)breakdown of the recurrence, not of the problem: restart from the
-                // true residual with a fresh shadow vector, a few times before giving up.
-                if restarts == MAX_RESTARTS {
-                    return Err(SolveError::Breakdown {
-                        iteration: it,
-                        relative_residual: res,
-                    });
-                }
-                restarts += 1;
-                self.restart(a, b, x, restarts);
+                // A breakdown of the recurrence, not of the problem.
+                self.restart(a, b, x, &mut restarts, it, res)?;
                 (rho, alpha, omega) = (1.0, 1.0, 1.0);
                 rho_new = dot(&self.r_hat, &self.r);
             }
@@ -138,14 +130,7 @@ impl BiCgStab {
             a.mul(&self.y, &mut self.v);
             let rv = dot(&self.r_hat, &self.v);
             if rv == 0.0 {
-                if restarts == MAX_RESTARTS {
-                    return Err(SolveError::Breakdown {
-                        iteration: it,
-                        relative_residual: res,
-                    });
-                }
-                restarts += 1;
-                self.restart(a, b, x, restarts);
+                self.restart(a, b, x, &mut restarts, it, res)?;
                 (rho, alpha, omega) = (1.0, 1.0, 1.0);
                 continue;
             }
@@ -212,10 +197,26 @@ impl BiCgStab {
 }
 
 impl BiCgStab {
-    /// r = b − A x, search directions cleared, and a new shadow vector: r plus a deterministic
-    /// perturbation of half its size (r̂ = r alone would repeat a breakdown that happens before x
-    /// has moved).
-    fn restart(&mut self, a: &CsrMatrix, b: &[f64], x: &[f64], restart: usize) {
+    /// Restarts after a breakdown, at most `MAX_RESTARTS` times per solve: r = b − A x, search
+    /// directions cleared, and a new shadow vector, r plus a deterministic perturbation of half
+    /// its size (r̂ = r alone would repeat a breakdown that happens before x has moved).
+    fn restart(
+        &mut self,
+        a: &CsrMatrix,
+        b: &[f64],
+        x: &[f64],
+        restarts: &mut usize,
+        iteration: usize,
+        relative_residual: f64,
+    ) -> Result<(), SolveError> {
+        if *restarts == MAX_RESTARTS {
+            return Err(SolveError::Breakdown {
+                iteration,
+                relative_residual,
+            });
+        }
+        *restarts += 1;
+        let restart = *restarts;
         a.mul(x, &mut self.r);
         self.r.par_iter_mut().zip(b).for_each(|(r, b)| *r = b - *r);
         let scale = 0.5 * norm(&self.r) / (self.r.len() as f64).sqrt();
@@ -232,6 +233,7 @@ impl BiCgStab {
             });
         self.p.iter_mut().for_each(|v| *v = 0.0);
         self.v.iter_mut().for_each(|v| *v = 0.0);
+        Ok(())
     }
 }
 

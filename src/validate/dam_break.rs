@@ -2,20 +2,14 @@
 //! T = t √(2g/a), with the checks the project can make on its own — a monotone front, an
 //! early speed below the Ritter shallow-water bound 2√(2ga), and volume conservation.
 
-use super::{Report, load_case, prepare};
+use super::{Report, load_case, prepare, volume_fraction};
 use crate::output::write_table;
-use crate::physics::pressure::mean_interior_volume_fraction;
 use crate::plot::{Figure, Style, save_png};
 use crate::probes::front;
-use crate::simulation::Simulation;
 use anyhow::Result;
 use std::path::Path;
 
 const A: f64 = 0.146;
-
-fn volume_fraction(sim: &Simulation<2>) -> f64 {
-    mean_interior_volume_fraction(&sim.state, &sim.ws.neighbours.pairs)
-}
 
 pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let sets: Vec<String> = if fast {

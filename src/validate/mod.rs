@@ -151,6 +151,11 @@ fn load_case(file: &str, sets: &[String]) -> Result<Case> {
     Ok(case::load(&path, sets)?)
 }
 
+/// Mean kernel volume fraction of the interior fluid (the volume check of several validations).
+fn volume_fraction(sim: &Simulation<2>) -> f64 {
+    crate::physics::pressure::mean_interior_volume_fraction(&sim.state, &sim.ws.neighbours.pairs)
+}
+
 /// A built case ready to step.
 fn prepare(case: &Case) -> Result<Simulation<2>> {
     Simulation::from_case(case).map_err(anyhow::Error::msg)

@@ -1,20 +1,15 @@
 //! Walls in motion and frictionless walls (issue 4, validations 3 and 4): a piston wave maker
 //! driven by the paper's eq. 30, and a block sliding down a free-slip 45° slope.
 
-use super::{Report, load_case, prepare};
+use super::{Report, load_case, prepare, volume_fraction};
 use crate::output::write_table;
 use crate::particles::Kind;
-use crate::physics::pressure::mean_interior_volume_fraction;
 use crate::plot::{Figure, Style, save_png};
 use crate::probes::surface_elevation;
 use crate::simulation::Simulation;
 use crate::vector::Vector;
 use anyhow::Result;
 use std::path::Path;
-
-fn volume_fraction(sim: &Simulation<2>) -> f64 {
-    mean_interior_volume_fraction(&sim.state, &sim.ws.neighbours.pairs)
-}
 
 pub fn piston(out: &Path, fast: bool) -> Result<Report> {
     let sets: Vec<String> = if fast {
