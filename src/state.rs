@@ -39,15 +39,6 @@ pub struct Saturation {
 }
 
 impl Material {
-    pub fn newtonian(name: &str, density: f64, viscosity: f64) -> Self {
-        Self {
-            name: name.into(),
-            density,
-            law: ViscosityLaw::newtonian(viscosity),
-            saturation: None,
-        }
-    }
-
     /// Density at saturation fraction s ∈ [0, 1].
     pub fn density_at(&self, s: f64) -> f64 {
         match &self.saturation {
@@ -76,15 +67,6 @@ impl Material {
             }
             _ => self.law,
         }
-    }
-
-    /// The largest viscosity any particle of this material can have, Pa·s.
-    pub fn viscosity_bound(&self) -> f64 {
-        let wet = self
-            .saturation
-            .as_ref()
-            .map_or(0.0, |s| s.law.viscosity_bound());
-        self.law.viscosity_bound().max(wet)
     }
 }
 

@@ -191,3 +191,37 @@ fn bad_input_gets_a_message_naming_the_problem() {
     );
     check_error(&["check", "cases/missing.toml"], &["cannot read"]);
 }
+
+#[test]
+fn rheology_and_viscous_settings_that_cannot_work_are_refused_by_key() {
+    let case = "cases/non_newtonian_channel.toml";
+    let o = isph(&["check", case, "--set", "viscous.operator=stress_divergence"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("viscous.operator"), "{}", stderr(&o));
+    let o = isph(&[
+        "check",
+        case,
+        "--set",
+        "materials.fluid.rheology=power_law",
+        "--set",
+        "materials.fluid.exponent=0.5",
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("materials.fluid: the viscosity is unbounded"),
+        "{}",
+        stderr(&o)
+    );
+    let o = isph(&[
+        "check",
+        case,
+        "--set",
+        "materials.fluid.rheology=herschel_bulkley",
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("materials.fluid.exponent: required"),
+        "{}",
+        stderr(&o)
+    );
+}

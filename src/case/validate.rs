@@ -3,6 +3,7 @@
 
 use super::geometry;
 use super::schema::{Case, MotionSpec, ProbeSpec, Shape, VelocityField};
+use crate::physics::viscosity::{Operator, Scheme};
 
 pub fn check(c: &Case) -> Vec<String> {
     let mut p = Vec::new();
@@ -50,6 +51,11 @@ pub fn check(c: &Case) -> Vec<String> {
             "solver.density_relaxation = {}: must be in [0, 1]",
             c.solver.density_relaxation
         ));
+    }
+    if c.viscous.scheme == Scheme::Implicit && c.viscous.operator == Operator::StressDivergence {
+        p.push(
+            "viscous.operator = stress_divergence with viscous.scheme = implicit: the implicit step uses the Morris operator; choose one of them".into(),
+        );
     }
     if c.viscous.max_iterations == 0 {
         p.push("viscous.max_iterations = 0: must be at least 1".into());

@@ -190,13 +190,6 @@ fn power(k: f64, n: f64, d: f64) -> f64 {
 }
 
 impl ViscosityLaw {
-    pub fn newtonian(viscosity: f64) -> Self {
-        Self {
-            rheology: Rheology::Newtonian { viscosity },
-            viscosity_max: f64::INFINITY,
-        }
-    }
-
     /// µ(|D|) under the cap.
     pub fn viscosity(&self, strain_rate: f64) -> f64 {
         self.rheology.viscosity(strain_rate).min(self.viscosity_max)

@@ -29,16 +29,6 @@ pub enum WallMotion {
 }
 
 impl WallMotion {
-    pub fn at_rest() -> Self {
-        WallMotion::Constant {
-            velocity: [0.0, 0.0],
-        }
-    }
-
-    pub fn is_at_rest(&self) -> bool {
-        matches!(self, WallMotion::Constant { velocity } if *velocity == [0.0, 0.0])
-    }
-
     /// Velocity at time t, m/s.
     pub fn velocity(&self, t: f64) -> [f64; 2] {
         match self {

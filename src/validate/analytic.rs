@@ -39,24 +39,6 @@ pub fn taylor_green(x: f64, y: f64, t: f64, amplitude: f64, nu: f64) -> [f64; 2]
     ]
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Reference values from method-notes §3.1–3.2 (in 1e-5 m/s).
-    #[test]
-    fn series_match_the_tabulated_values() {
-        let (l, nu) = (1e-3, 1e-6);
-        let p = |y: f64, t: f64| poiseuille(y * l, t, 2e-4, nu, l) * 1e5;
-        assert!((p(0.5, 0.0225) - 0.4465).abs() < 1e-4);
-        assert!((p(0.25, 0.1125) - 1.2739).abs() < 1e-4);
-        assert!((p(0.1, 1.0) - 0.9000).abs() < 1e-4);
-        let c = |y: f64, t: f64| couette(y * l, t, 1.25e-5, nu, l) * 1e5;
-        assert!((c(0.75, 0.0225) - 0.2982).abs() < 1e-4);
-        assert!((c(0.5, 0.225) - 0.5386).abs() < 1e-4);
-    }
-}
-
 /// Shear rate γ̇ ≥ 0 at which `law` carries the shear stress τ ≥ 0: the smallest γ̇ with
 /// µ(γ̇)γ̇ ≥ τ (the stress is non-decreasing in γ̇ for every model; where a bilinear law jumps,
 /// this is the switch rate). Bisection, so any law works without a formula.
@@ -106,8 +88,21 @@ pub fn steady_channel(law: &ViscosityLaw, g: f64, half_width: f64, samples: usiz
 }
 
 #[cfg(test)]
-mod channel_tests {
+mod tests {
     use super::*;
+
+    /// Reference values from method-notes §3.1–3.2 (in 1e-5 m/s).
+    #[test]
+    fn series_match_the_tabulated_values() {
+        let (l, nu) = (1e-3, 1e-6);
+        let p = |y: f64, t: f64| poiseuille(y * l, t, 2e-4, nu, l) * 1e5;
+        assert!((p(0.5, 0.0225) - 0.4465).abs() < 1e-4);
+        assert!((p(0.25, 0.1125) - 1.2739).abs() < 1e-4);
+        assert!((p(0.1, 1.0) - 0.9000).abs() < 1e-4);
+        let c = |y: f64, t: f64| couette(y * l, t, 1.25e-5, nu, l) * 1e5;
+        assert!((c(0.75, 0.0225) - 0.2982).abs() < 1e-4);
+        assert!((c(0.5, 0.225) - 0.5386).abs() < 1e-4);
+    }
     use crate::physics::rheology::Rheology;
 
     fn law(rheology: Rheology) -> ViscosityLaw {
