@@ -41,6 +41,7 @@ pub mod particles;
 pub mod physics;
 pub mod plot;
 pub mod probes;
+pub mod report;
 pub mod run;
 pub mod simulation;
 pub mod state;

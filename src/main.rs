@@ -53,6 +53,9 @@ enum Command {
         #[arg(long)]
         fast: bool,
     },
+    /// Write DIR/report.md and figures from a landslide run's probes (isph run does this at the
+    /// end of every run with an `impact` probe).
+    Report { dir: PathBuf },
     /// Time the dam break at several resolutions and print a Markdown table.
     Bench {
         /// Particles across the water column (repeatable).
@@ -99,7 +102,15 @@ fn real_main() -> Result<()> {
                 force,
                 progress: !quiet && std::io::stderr().is_terminal(),
             };
-            let s = run(&c, state, report, &opts)?;
+            let result = run(&c, state, report, &opts);
+            // A failed run still gets its report, from the probes it did write.
+            if c.probe.iter().any(|p| p.name() == "impact") {
+                match isph::report::write(&out) {
+                    Ok(_) => eprintln!("report: {}", out.join("report.md").display()),
+                    Err(e) => eprintln!("warning: no report: {e:#}"),
+                }
+            }
+            let s = result?;
             println!(
                 "done: {} steps to t = {:.4} s in {:.1} s ({:.2e} particle-steps/s), PPE {:.1} iterations/step (max {}), Δt {:.2e}–{:.2e} s, output {}",
                 s.steps,
@@ -173,6 +184,13 @@ fn real_main() -> Result<()> {
                 bail!("validation failed: {}", failed.join(", "));
             }
         }
+        Command::Report { dir } => match isph::report::write(&dir)? {
+            Some(_) => println!("{}", dir.join("report.md").display()),
+            None => bail!(
+                "{} has no probes/impact.csv: only landslide runs get a report",
+                dir.display()
+            ),
+        },
         Command::Bench { resolutions, time } => {
             println!("{}", isph::bench::dam_break_table(&resolutions, time)?);
         }

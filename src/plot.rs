@@ -51,6 +51,8 @@ pub enum Style {
     Points,
     /// Dashed line joining the points in order.
     Dashed,
+    /// One-pixel dots, for particle snapshots.
+    Dots,
 }
 
 /// One data series of a figure.
@@ -381,6 +383,9 @@ where
             Style::Points => chart
                 .draw_series(data.into_iter().map(|p| Circle::new(p, 3, colour.filled())))
                 .map_err(err)?,
+            Style::Dots => chart
+                .draw_series(data.into_iter().map(|p| Circle::new(p, 1, colour.filled())))
+                .map_err(err)?,
         };
         if series.label.is_empty() {
             continue;
@@ -393,7 +398,9 @@ where
                 Style::Dashed => {
                     DashedPathElement::new(vec![(x, y), (x + 24, y)], 7, 4, line).into_dyn()
                 }
-                Style::Points => Circle::new((x + 12, y), 4, colour.filled()).into_dyn(),
+                Style::Points | Style::Dots => {
+                    Circle::new((x + 12, y), 4, colour.filled()).into_dyn()
+                }
             });
     }
 

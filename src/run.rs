@@ -169,7 +169,13 @@ pub fn run(
     write_summary(&out, &summary).map_err(io)?;
 
     let mut sim = Simulation::new(state).map_err(RunError::Setup)?;
-    let mut probes = Probes::create(&case.probe, &sim.state, &out.join("probes")).map_err(io)?;
+    let mut probes = Probes::create(
+        &case.probe,
+        &sim.state,
+        &out.join("probes"),
+        case.output.froude_scale,
+    )
+    .map_err(io)?;
     let mut step_log = CsvWriter::create(
         &out.join("steps.csv"),
         &[

@@ -34,7 +34,14 @@ fn every_case_key_is_documented() {
     }
     // Values of `kind` tags and material names are data, not keys.
     let materials: BTreeSet<&str> = [
-        "water", "fluid", "lower", "upper", "heavy", "block", "slurry",
+        "water",
+        "fluid",
+        "lower",
+        "upper",
+        "heavy",
+        "block",
+        "slurry",
+        "landslide",
     ]
     .into_iter()
     .collect();

@@ -224,6 +224,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         eta2_h2: 0.01,
         ppe_tolerance: case.solver.tolerance,
         density_relaxation: case.solver.density_relaxation,
+        minimum_pressure: case.solver.minimum_pressure.unwrap_or(f64::NEG_INFINITY),
         ppe_max_iterations: case.solver.max_iterations,
         cfl: t.cfl,
         viscous_number: t.viscous_number,

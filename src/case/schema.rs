@@ -108,6 +108,9 @@ pub struct SolverSettings {
     /// divergence-free projection).
     #[serde(default)]
     pub density_relaxation: f64,
+    /// Lowest gauge pressure the velocity correction uses, Pa (cavitation: none by default).
+    #[serde(default)]
+    pub minimum_pressure: Option<f64>,
 }
 
 impl Default for SolverSettings {
@@ -116,6 +119,7 @@ impl Default for SolverSettings {
             tolerance: defaults::tolerance(),
             max_iterations: defaults::max_iterations(),
             density_relaxation: 0.0,
+            minimum_pressure: None,
         }
     }
 }
@@ -451,6 +455,10 @@ pub struct OutputSettings {
     /// Write particle frames (VTU) at all.
     #[serde(default = "defaults::yes")]
     pub frames: bool,
+    /// Model-to-prototype length ratio λ: probes are written at prototype scale by Froude
+    /// similarity (1: as computed).
+    #[serde(default = "defaults::one")]
+    pub froude_scale: f64,
 }
 
 impl Default for OutputSettings {
@@ -459,6 +467,7 @@ impl Default for OutputSettings {
             interval: defaults::frame_interval(),
             probe_interval: defaults::probe_interval(),
             frames: true,
+            froude_scale: 1.0,
         }
     }
 }
@@ -472,6 +481,24 @@ pub enum ProbeSpec {
     Pressure { name: String, point: [f64; 2] },
     /// Largest x reached by a material's particles (surge front).
     Front { name: String, material: String },
+    /// Highest point of a connected body of a material with x_start ≤ x ≤ x_end (a wave
+    /// crest, or the run-up on a slope).
+    Highest {
+        name: String,
+        material: String,
+        x_start: f64,
+        x_end: f64,
+    },
+    /// Thickness of a material's layer above `point` on a slope, along `normal` (out of the
+    /// slope) and vertically.
+    LayerThickness {
+        name: String,
+        material: String,
+        point: [f64; 2],
+        normal: [f64; 2],
+    },
+    /// Front and centroid position and speed of a material's body (the slide's impact).
+    Motion { name: String, material: String },
     /// Velocity along a line at chosen times.
     VelocityProfile {
         name: String,
@@ -497,8 +524,22 @@ impl ProbeSpec {
             ProbeSpec::Elevation { name, .. }
             | ProbeSpec::Pressure { name, .. }
             | ProbeSpec::Front { name, .. }
+            | ProbeSpec::Highest { name, .. }
+            | ProbeSpec::LayerThickness { name, .. }
+            | ProbeSpec::Motion { name, .. }
             | ProbeSpec::VelocityProfile { name, .. }
             | ProbeSpec::SurfaceProfile { name, .. } => name,
+        }
+    }
+
+    /// The material a probe follows, if it follows one.
+    pub fn material(&self) -> Option<&str> {
+        match self {
+            ProbeSpec::Front { material, .. }
+            | ProbeSpec::Highest { material, .. }
+            | ProbeSpec::LayerThickness { material, .. }
+            | ProbeSpec::Motion { material, .. } => Some(material),
+            _ => None,
         }
     }
 }
@@ -538,6 +579,9 @@ pub mod defaults {
     }
     pub fn yes() -> bool {
         true
+    }
+    pub fn one() -> f64 {
+        1.0
     }
     pub fn shifting_a() -> f64 {
         2.0

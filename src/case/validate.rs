@@ -46,6 +46,15 @@ pub fn check(c: &Case) -> Vec<String> {
             c.output.probe_interval
         ));
     }
+    if !(c.output.froude_scale > 0.0 && c.output.froude_scale.is_finite()) {
+        p.push(format!(
+            "output.froude_scale = {}: must be a positive length ratio (1: no scaling)",
+            c.output.froude_scale
+        ));
+    }
+    if c.solver.minimum_pressure.is_some_and(|p| !p.is_finite()) {
+        p.push("solver.minimum_pressure: must be a finite pressure in Pa".to_string());
+    }
     if !(0.0..=1.0).contains(&c.solver.density_relaxation) {
         p.push(format!(
             "solver.density_relaxation = {}: must be in [0, 1]",
@@ -240,11 +249,25 @@ pub fn check(c: &Case) -> Vec<String> {
                 probe.name()
             ));
         }
+        if let Some(material) = probe.material()
+            && !c.materials.contains_key(material)
+        {
+            p.push(format!(
+                "probe.{k}.material = '{material}': no such material (known: {})",
+                names(c)
+            ));
+        }
         match probe {
-            ProbeSpec::Front { material, .. } if !c.materials.contains_key(material) => {
+            ProbeSpec::LayerThickness { normal, .. }
+                if !(normal[0].hypot(normal[1]) > 0.0 && normal.iter().all(|v| v.is_finite())) =>
+            {
                 p.push(format!(
-                    "probe.{k}.material = '{material}': no such material (known: {})",
-                    names(c)
+                    "probe.{k}.normal = {normal:?}: must be a non-zero direction"
+                ));
+            }
+            ProbeSpec::Highest { x_start, x_end, .. } if !(x_start <= x_end) => {
+                p.push(format!(
+                    "probe.{k}.x_start = {x_start}: must not exceed x_end = {x_end}"
                 ));
             }
             ProbeSpec::VelocityProfile { points, .. }
@@ -269,7 +292,10 @@ pub fn check(c: &Case) -> Vec<String> {
                     let within = |x: f64| x >= d.min[0] && x <= d.max[0];
                     !within(*x_start) || !within(*x_end)
                 }
-                ProbeSpec::Front { .. } => false,
+                ProbeSpec::LayerThickness { point, .. } => !inside(*point),
+                ProbeSpec::Front { .. } | ProbeSpec::Highest { .. } | ProbeSpec::Motion { .. } => {
+                    false
+                }
             };
             if outside {
                 p.push(format!(

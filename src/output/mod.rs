@@ -5,6 +5,7 @@ pub mod atomic;
 pub mod csv;
 pub mod pvd;
 pub mod vtu;
+pub mod vtu_read;
 
 pub use atomic::write_atomic;
 pub use csv::{CsvWriter, write_table};

@@ -247,27 +247,15 @@ mod tests {
     use crate::particles::{Kind, NewParticle};
     use crate::vector::Vector;
 
-    /// The decoded payload of the DataArray whose opening tag contains `tag_part`.
+    use crate::output::vtu_read::{array_payload, f64s, i32s};
+
     fn array_bytes(xml: &str, tag_part: &str) -> Vec<u8> {
-        let start = xml
-            .find(tag_part)
-            .unwrap_or_else(|| panic!("no {tag_part}"));
-        let start = start + tag_part.len();
-        let body_start = start + xml[start..].find('>').unwrap() + 1;
-        let body_end = body_start + xml[body_start..].find("</DataArray>").unwrap();
-        STANDARD.decode(&xml[body_start..body_end]).unwrap()
+        array_payload(xml, tag_part).unwrap()
     }
 
+    /// `array_payload` has checked the UInt64 header against the payload length already.
     fn split_header(raw: &[u8]) -> (u64, &[u8]) {
-        let (head, rest) = raw.split_at(8);
-        (u64::from_le_bytes(head.try_into().unwrap()), rest)
-    }
-
-    fn f64s(bytes: &[u8]) -> Vec<f64> {
-        bytes
-            .chunks_exact(8)
-            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-            .collect()
+        (raw.len() as u64, raw)
     }
 
     #[test]
@@ -306,11 +294,7 @@ mod tests {
         let raw = array_bytes(&xml, "Name=\"flag\"");
         let (len, data) = split_header(&raw);
         assert_eq!(len, 8);
-        let ints: Vec<i32> = data
-            .chunks_exact(4)
-            .map(|c| i32::from_le_bytes(c.try_into().unwrap()))
-            .collect();
-        assert_eq!(ints, flags);
+        assert_eq!(i32s(data), flags);
 
         let raw = array_bytes(&xml, "Name=\"u\" NumberOfComponents=\"3\"");
         assert_eq!(f64s(split_header(&raw).1), [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);

@@ -1,0 +1,172 @@
+//! What the probes measure: pure functions of the particle state.
+
+use crate::particles::Kind;
+use crate::state::State;
+use crate::vector::Vector;
+
+/// Free-surface elevation at x: the top of the highest fluid particle within dx/2 of the
+/// vertical line (its centre plus dx/2), or `None` where there is no fluid.
+pub fn surface_elevation(s: &State<2>, x: f64) -> Option<f64> {
+    let p = &s.particles;
+    let dx = s.settings.dx;
+    (0..p.len())
+        .filter(|&i| {
+            p.kind[i] == Kind::Fluid
+                && s.domain
+                    .displacement(&p.position[i], &Vector([x, p.position[i][1]]))[0]
+                    .abs()
+                    <= 0.5 * dx
+        })
+        .map(|i| p.position[i][1] + 0.5 * dx)
+        .reduce(f64::max)
+}
+
+/// Shepard interpolation Σ V_j f_j W / Σ V_j W over the particles `include` accepts.
+fn shepard<T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>>(
+    s: &State<2>,
+    point: Vector<2>,
+    zero: T,
+    include: impl Fn(Kind) -> bool,
+    value: impl Fn(usize) -> T,
+) -> Option<T> {
+    let p = &s.particles;
+    let support = s.kernel.support();
+    let (mut acc, mut wsum) = (zero, 0.0);
+    for i in 0..p.len() {
+        if !include(p.kind[i]) {
+            continue;
+        }
+        let r = s.domain.displacement(&point, &p.position[i]).norm();
+        if r < support {
+            let w = p.volume[i] * s.kernel.w(r);
+            acc = acc + value(i) * w;
+            wsum += w;
+        }
+    }
+    (wsum > 0.0).then(|| acc * (1.0 / wsum))
+}
+
+/// Pressure at a point, interpolated from fluid, wall and dummy particles.
+pub fn pressure_at(s: &State<2>, point: Vector<2>) -> Option<f64> {
+    shepard(s, point, 0.0, |_| true, |i| s.particles.pressure[i])
+}
+
+/// Velocity at a point, interpolated from fluid particles.
+pub fn velocity_at(s: &State<2>, point: Vector<2>) -> Option<Vector<2>> {
+    shepard(
+        s,
+        point,
+        Vector::zero(),
+        |k| k == Kind::Fluid,
+        |i| s.particles.velocity[i],
+    )
+}
+
+fn particles_of(s: &State<2>, phase: u16) -> impl Iterator<Item = usize> + '_ {
+    let p = &s.particles;
+    (0..p.len()).filter(move |&i| p.kind[i] == Kind::Fluid && p.phase[i] == phase)
+}
+
+/// Largest x of the fluid particles of one material.
+pub fn front(s: &State<2>, phase: u16) -> Option<f64> {
+    particles_of(s, phase)
+        .map(|i| s.particles.position[i][0])
+        .reduce(f64::max)
+}
+
+/// A particle of a connected body has at least this many particles of its material within
+/// `CLUSTER_RADIUS` dx: single splash particles and pairs do not count as a crest or a run-up.
+pub const CLUSTER_NEIGHBOURS: usize = 3;
+pub const CLUSTER_RADIUS: f64 = 2.0;
+
+/// The highest particle of a material with x in [x_start, x_end] that belongs to a connected
+/// body (see `CLUSTER_NEIGHBOURS`): (elevation of its top, centre + dx/2; its x).
+pub fn highest_connected(s: &State<2>, phase: u16, x_start: f64, x_end: f64) -> Option<(f64, f64)> {
+    let p = &s.particles;
+    let dx = s.settings.dx;
+    // Candidates include a margin so that clusters straddling the range ends are counted whole.
+    let margin = CLUSTER_RADIUS * dx;
+    let near: Vec<Vector<2>> = particles_of(s, phase)
+        .map(|i| p.position[i])
+        .filter(|r| r[0] >= x_start - margin && r[0] <= x_end + margin)
+        .collect();
+    let radius2 = (CLUSTER_RADIUS * dx).powi(2);
+    let mut order: Vec<usize> = (0..near.len())
+        .filter(|&a| near[a][0] >= x_start && near[a][0] <= x_end)
+        .collect();
+    order.sort_by(|&a, &b| near[b][1].total_cmp(&near[a][1]));
+    order.into_iter().find_map(|a| {
+        let count = near
+            .iter()
+            .filter(|r| (**r - near[a]).norm_squared() <= radius2)
+            .count()
+            - 1;
+        (count >= CLUSTER_NEIGHBOURS).then(|| (near[a][1] + 0.5 * dx, near[a][0]))
+    })
+}
+
+/// Thickness of a material's layer above a point on a slope: measured along `normal` (unit,
+/// pointing out of the slope) from the particles within dx/2 of the normal line, and
+/// vertically from those within dx/2 of the vertical line. Each is the farthest particle's
+/// distance plus dx/2, or 0 when none is there.
+pub fn layer_thickness(
+    s: &State<2>,
+    phase: u16,
+    point: Vector<2>,
+    normal: Vector<2>,
+) -> (f64, f64) {
+    let p = &s.particles;
+    let dx = s.settings.dx;
+    let up = Vector([0.0, 1.0]);
+    let along = |r: Vector<2>, n: Vector<2>| {
+        let d = r - point;
+        let a = d.dot(&n);
+        let off = (d - n * a).norm();
+        (off <= 0.5 * dx && a > 0.0).then_some(a + 0.5 * dx)
+    };
+    let mut thickness = (0.0_f64, 0.0_f64);
+    for i in particles_of(s, phase) {
+        let r = p.position[i];
+        if let Some(a) = along(r, normal) {
+            thickness.0 = thickness.0.max(a);
+        }
+        if let Some(a) = along(r, up) {
+            thickness.1 = thickness.1.max(a);
+        }
+    }
+    thickness
+}
+
+/// How a body of one material moves: its front (largest x) and the mean speed of the particles
+/// within 2 dx of it, and its centroid and the speed of its centre of mass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyMotion {
+    pub front_x: f64,
+    pub front_speed: f64,
+    pub centroid_x: f64,
+    pub centroid_speed: f64,
+}
+
+pub fn body_motion(s: &State<2>, phase: u16) -> Option<BodyMotion> {
+    let p = &s.particles;
+    let front_x = front(s, phase)?;
+    let lead = 2.0 * s.settings.dx;
+    let (mut lead_speed, mut lead_count) = (0.0, 0usize);
+    let (mut mass, mut moment, mut momentum) = (0.0, 0.0, Vector::<2>::zero());
+    for i in particles_of(s, phase) {
+        let m = p.mass(i);
+        mass += m;
+        moment += m * p.position[i][0];
+        momentum += p.velocity[i] * m;
+        if p.position[i][0] >= front_x - lead {
+            lead_speed += p.velocity[i].norm();
+            lead_count += 1;
+        }
+    }
+    Some(BodyMotion {
+        front_x,
+        front_speed: lead_speed / lead_count as f64,
+        centroid_x: moment / mass,
+        centroid_speed: (momentum * (1.0 / mass)).norm(),
+    })
+}

@@ -1,0 +1,320 @@
+//! Probes: measurements taken from the particles while a case runs, each written to its own
+//! CSV file (`probes/NAME.csv`, first column `time_s`). With `output.froude_scale` = λ ≠ 1 the
+//! case runs at model scale and every probe value is written at prototype scale by Froude
+//! similarity: lengths × λ, times and speeds × √λ, pressures × λ.
+
+pub mod measure;
+
+pub use measure::{front, pressure_at, surface_elevation, velocity_at};
+
+use crate::case::schema::ProbeSpec;
+use crate::output::CsvWriter;
+use crate::state::State;
+use crate::vector::Vector;
+use measure::{body_motion, highest_connected, layer_thickness};
+use std::io;
+use std::path::Path;
+
+/// The physical dimension of a probe column, which sets its Froude scale factor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Dim {
+    Time,
+    Length,
+    Speed,
+    Pressure,
+}
+
+impl Dim {
+    fn factor(self, lambda: f64) -> f64 {
+        match self {
+            Dim::Time | Dim::Speed => lambda.sqrt(),
+            Dim::Length | Dim::Pressure => lambda,
+        }
+    }
+}
+
+enum Probe {
+    Elevation {
+        x: f64,
+    },
+    Pressure {
+        point: Vector<2>,
+    },
+    Front {
+        phase: u16,
+    },
+    Highest {
+        phase: u16,
+        x_start: f64,
+        x_end: f64,
+    },
+    LayerThickness {
+        phase: u16,
+        point: Vector<2>,
+        normal: Vector<2>,
+    },
+    Motion {
+        phase: u16,
+    },
+    Profile {
+        start: Vector<2>,
+        end: Vector<2>,
+        points: usize,
+        times: Vec<f64>,
+        next: usize,
+    },
+    SurfaceProfile {
+        x_start: f64,
+        x_end: f64,
+        points: usize,
+        times: Vec<f64>,
+        next: usize,
+    },
+}
+
+/// Whether the next of the sorted profile `times` has been reached (half a step early counts,
+/// so t = 0 is taken at t = 0); advances `next` when it has.
+fn due(times: &[f64], next: &mut usize, time: f64) -> bool {
+    if *next < times.len() && time >= times[*next] - 1e-12 {
+        *next += 1;
+        true
+    } else {
+        false
+    }
+}
+
+fn sorted(times: &[f64]) -> Vec<f64> {
+    let mut t = times.to_vec();
+    t.sort_by(f64::total_cmp);
+    t
+}
+
+struct Running {
+    probe: Probe,
+    csv: CsvWriter,
+    /// Scale factor of each column.
+    scale: Vec<f64>,
+}
+
+impl Running {
+    fn row(&mut self, values: &[f64]) -> io::Result<()> {
+        let scaled: Vec<f64> = values.iter().zip(&self.scale).map(|(v, f)| v * f).collect();
+        self.csv.row(&scaled)
+    }
+}
+
+/// All probes of a run with their open CSV files.
+pub struct Probes {
+    running: Vec<Running>,
+}
+
+use Dim::{Length as L, Pressure as P, Speed as U, Time as T};
+
+impl Probes {
+    /// Opens one CSV per probe; `froude_scale` is the model-to-prototype length ratio λ.
+    pub fn create(
+        specs: &[ProbeSpec],
+        s: &State<2>,
+        dir: &Path,
+        froude_scale: f64,
+    ) -> io::Result<Self> {
+        std::fs::create_dir_all(dir)?;
+        let phase_of = |material: &str| {
+            s.materials
+                .iter()
+                .position(|m| m.name == material)
+                .unwrap_or(0) as u16
+        };
+        let mut running = Vec::new();
+        for spec in specs {
+            let path = dir.join(format!("{}.csv", spec.name()));
+            let (probe, columns): (Probe, &[(&str, Dim)]) = match spec {
+                ProbeSpec::Elevation { x, .. } => (
+                    Probe::Elevation { x: *x },
+                    &[("time_s", T), ("elevation_m", L)],
+                ),
+                ProbeSpec::Pressure { point, .. } => (
+                    Probe::Pressure {
+                        point: Vector(*point),
+                    },
+                    &[("time_s", T), ("pressure_pa", P)],
+                ),
+                ProbeSpec::Front { material, .. } => (
+                    Probe::Front {
+                        phase: phase_of(material),
+                    },
+                    &[("time_s", T), ("front_x_m", L)],
+                ),
+                ProbeSpec::Highest {
+                    material,
+                    x_start,
+                    x_end,
+                    ..
+                } => (
+                    Probe::Highest {
+                        phase: phase_of(material),
+                        x_start: *x_start,
+                        x_end: *x_end,
+                    },
+                    &[("time_s", T), ("elevation_m", L), ("x_m", L)],
+                ),
+                ProbeSpec::LayerThickness {
+                    material,
+                    point,
+                    normal,
+                    ..
+                } => (
+                    Probe::LayerThickness {
+                        phase: phase_of(material),
+                        point: Vector(*point),
+                        normal: Vector(*normal).normalized_or_zero(),
+                    },
+                    &[("time_s", T), ("normal_m", L), ("vertical_m", L)],
+                ),
+                ProbeSpec::Motion { material, .. } => (
+                    Probe::Motion {
+                        phase: phase_of(material),
+                    },
+                    &[
+                        ("time_s", T),
+                        ("front_x_m", L),
+                        ("front_speed_m_s", U),
+                        ("centroid_x_m", L),
+                        ("centroid_speed_m_s", U),
+                    ],
+                ),
+                ProbeSpec::VelocityProfile {
+                    start,
+                    end,
+                    points,
+                    times,
+                    ..
+                } => (
+                    Probe::Profile {
+                        start: Vector(*start),
+                        end: Vector(*end),
+                        points: *points,
+                        times: sorted(times),
+                        next: 0,
+                    },
+                    &[
+                        ("time_s", T),
+                        ("distance_m", L),
+                        ("x_m", L),
+                        ("y_m", L),
+                        ("u_x_m_s", U),
+                        ("u_y_m_s", U),
+                    ],
+                ),
+                ProbeSpec::SurfaceProfile {
+                    x_start,
+                    x_end,
+                    points,
+                    times,
+                    ..
+                } => (
+                    Probe::SurfaceProfile {
+                        x_start: *x_start,
+                        x_end: *x_end,
+                        points: *points,
+                        times: sorted(times),
+                        next: 0,
+                    },
+                    &[("time_s", T), ("x_m", L), ("elevation_m", L)],
+                ),
+            };
+            let header: Vec<&str> = columns.iter().map(|c| c.0).collect();
+            running.push(Running {
+                probe,
+                csv: CsvWriter::create(&path, &header)?,
+                scale: columns.iter().map(|c| c.1.factor(froude_scale)).collect(),
+            });
+        }
+        Ok(Self { running })
+    }
+
+    /// Samples the time-series probes.
+    pub fn sample(&mut self, s: &State<2>) -> io::Result<()> {
+        const NONE: f64 = f64::NAN;
+        for r in &mut self.running {
+            let row: Vec<f64> = match &r.probe {
+                Probe::Elevation { x } => vec![surface_elevation(s, *x).unwrap_or(NONE)],
+                Probe::Pressure { point } => vec![pressure_at(s, *point).unwrap_or(NONE)],
+                Probe::Front { phase } => vec![front(s, *phase).unwrap_or(NONE)],
+                Probe::Highest {
+                    phase,
+                    x_start,
+                    x_end,
+                } => {
+                    let (z, x) =
+                        highest_connected(s, *phase, *x_start, *x_end).unwrap_or((NONE, NONE));
+                    vec![z, x]
+                }
+                Probe::LayerThickness {
+                    phase,
+                    point,
+                    normal,
+                } => {
+                    let (n, v) = layer_thickness(s, *phase, *point, *normal);
+                    vec![n, v]
+                }
+                Probe::Motion { phase } => match body_motion(s, *phase) {
+                    Some(m) => vec![m.front_x, m.front_speed, m.centroid_x, m.centroid_speed],
+                    None => vec![NONE; 4],
+                },
+                Probe::Profile { .. } | Probe::SurfaceProfile { .. } => continue,
+            };
+            let mut values = vec![s.time];
+            values.extend(row);
+            r.row(&values)?;
+        }
+        Ok(())
+    }
+
+    /// Writes each profile whose next requested time has been reached.
+    pub fn sample_profiles(&mut self, s: &State<2>) -> io::Result<()> {
+        for r in &mut self.running {
+            let mut rows = Vec::new();
+            match &mut r.probe {
+                Probe::Profile {
+                    start,
+                    end,
+                    points,
+                    times,
+                    next,
+                } => {
+                    while due(times, next, s.time) {
+                        let length = (*end - *start).norm();
+                        for k in 0..*points {
+                            let f = k as f64 / (*points - 1) as f64;
+                            let q = *start + (*end - *start) * f;
+                            let u = velocity_at(s, q).unwrap_or(Vector([f64::NAN; 2]));
+                            rows.push(vec![s.time, f * length, q[0], q[1], u[0], u[1]]);
+                        }
+                    }
+                }
+                Probe::SurfaceProfile {
+                    x_start,
+                    x_end,
+                    points,
+                    times,
+                    next,
+                } => {
+                    while due(times, next, s.time) {
+                        for k in 0..*points {
+                            let f = k as f64 / (*points - 1) as f64;
+                            let x = *x_start + (*x_end - *x_start) * f;
+                            let z = surface_elevation(s, x).unwrap_or(f64::NAN);
+                            rows.push(vec![s.time, x, z]);
+                        }
+                    }
+                }
+                _ => {}
+            }
+            for row in rows {
+                r.row(&row)?;
+            }
+        }
+        Ok(())
+    }
+}

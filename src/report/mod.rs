@@ -1,0 +1,381 @@
+//! `isph report DIR`: a landslide-tsunami run's measurements turned into `DIR/report.md`,
+//! `DIR/report.json` and PNG figures: the impact, the run-up, the wave at the gauge, the
+//! slide-entry profile and the maximum amplitude, against the reference values that exist
+//! (../shared/docs/lituya-case-notes.md §2), plus snapshots at the paper's times.
+//!
+//! The probes are found by the names the Lituya cases give them (`impact`, `runup`,
+//! `gauge_x885`, `entry_x-67`, `max_amplitude`); a run without an `impact` probe has no report.
+
+pub mod timeline;
+
+use crate::case::Case;
+use crate::output::vtu_read::read_snapshot;
+use crate::output::write_atomic;
+use crate::plot::{Figure, Style, save_png};
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+use timeline::{AFTER_IMPACT, Impact, Table, find_impact, retime};
+
+/// Measured run-up of 1958 (trimline), m; Fritz et al. 2001 reproduced it at 1:675.
+pub const RUNUP_REFERENCE_M: f64 = 524.0;
+/// Mean slide impact velocity of the experiment, m/s (Fritz et al. 2001).
+pub const IMPACT_REFERENCE_M_S: f64 = 110.0;
+
+/// Snapshot times after impact, s (prototype): paper figure 10 (slide entry, from 0.76 s) and
+/// figure 9 (run-up, from 23.28 s), both at 1.73 s intervals.
+pub const ENTRY_TIMES: [f64; 4] = [0.76, 2.49, 4.22, 5.95];
+pub const RUNUP_TIMES: [f64; 4] = [23.28, 25.01, 26.74, 28.47];
+
+/// A maximum of a time series: its value, when (after impact) and, where known, where.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Peak {
+    pub value_m: f64,
+    pub time_after_impact_s: f64,
+    pub x_m: Option<f64>,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Report {
+    pub case: String,
+    pub froude_scale: f64,
+    pub impact: Option<Impact>,
+    pub runup: Option<Peak>,
+    pub gauge_x885: Option<Peak>,
+    pub max_amplitude: Option<Peak>,
+    /// Largest slide thickness at x = −67 m, normal to the slope.
+    pub entry_thickness: Option<Peak>,
+    /// Times the entry thickness rose above half its maximum: 1 for a coherent slide.
+    pub entry_pulses: Option<usize>,
+    pub figures: Vec<String>,
+}
+
+fn peak(table: &Table, column: &str, x_column: Option<&str>) -> Option<Peak> {
+    let t = table.column(AFTER_IMPACT)?;
+    let v = table.column(column)?;
+    let x = x_column.and_then(|c| table.column(c));
+    let k = (0..v.len())
+        .filter(|&k| v[k].is_finite())
+        .max_by(|&a, &b| v[a].total_cmp(&v[b]))?;
+    Some(Peak {
+        value_m: v[k],
+        time_after_impact_s: t[k],
+        x_m: x.map(|x| x[k]),
+    })
+}
+
+/// Number of separate intervals in which `values` exceed half their maximum.
+fn pulses(values: &[f64]) -> usize {
+    let max = values
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    if max <= 0.0 {
+        return 0;
+    }
+    let mut count = 0;
+    let mut above = false;
+    for &v in values {
+        let now = v > 0.5 * max;
+        if now && !above {
+            count += 1;
+        }
+        above = now;
+    }
+    count
+}
+
+fn relative(value: f64, reference: f64) -> String {
+    format!("{:+.1} %", 100.0 * (value - reference) / reference)
+}
+
+/// Writes the report of the run in `dir`; `None` when the case has no `impact` probe.
+pub fn write(dir: &Path) -> Result<Option<Report>> {
+    let case_path = dir.join("case.json");
+    let case: Case = serde_json::from_str(
+        &std::fs::read_to_string(&case_path)
+            .with_context(|| format!("reading {}", case_path.display()))?,
+    )
+    .with_context(|| format!("{} is not an isph case", case_path.display()))?;
+    let probes = dir.join("probes");
+    let motion_path = probes.join("impact.csv");
+    if !motion_path.exists() {
+        return Ok(None);
+    }
+    let mut report = Report {
+        case: case.name.clone(),
+        froude_scale: case.output.froude_scale,
+        ..Default::default()
+    };
+    report.impact = find_impact(&Table::read(&motion_path)?);
+    let Some(impact) = report.impact else {
+        write_markdown(dir, &report)?;
+        return Ok(Some(report));
+    };
+
+    // Every time series gets t = 0 at impact; profiles (several rows per time) are left alone.
+    let time_series = [
+        "impact",
+        "runup",
+        "gauge_x885",
+        "entry_x-67",
+        "max_amplitude",
+    ];
+    let mut tables = std::collections::BTreeMap::new();
+    for name in time_series {
+        let path = probes.join(format!("{name}.csv"));
+        if path.exists() {
+            tables.insert(name, retime(&path, impact.time_s)?);
+        }
+    }
+    report.runup = tables
+        .get("runup")
+        .and_then(|t| peak(t, "elevation_m", Some("x_m")));
+    report.gauge_x885 = tables
+        .get("gauge_x885")
+        .and_then(|t| peak(t, "elevation_m", None));
+    report.max_amplitude = tables
+        .get("max_amplitude")
+        .and_then(|t| peak(t, "elevation_m", Some("x_m")));
+    if let Some(t) = tables.get("entry_x-67") {
+        report.entry_thickness = peak(t, "normal_m", None);
+        report.entry_pulses = t.column("normal_m").map(|v| pulses(&v));
+    }
+
+    let figure = |name: &str, fig: Figure, report: &mut Report| -> Result<()> {
+        save_png(&fig, &dir.join(name))?;
+        report.figures.push(name.to_string());
+        Ok(())
+    };
+    if let Some(t) = tables.get("runup") {
+        let points = t.points(AFTER_IMPACT, "elevation_m");
+        let span = span(&points);
+        let fig = Figure::new(
+            "Run-up on the headland slope",
+            "t after impact (s)",
+            "z (m)",
+        )
+        .add("isph", points, Style::Line)
+        .add(
+            "1958 trimline, 524 m",
+            vec![(span.0, RUNUP_REFERENCE_M), (span.1, RUNUP_REFERENCE_M)],
+            Style::Dashed,
+        );
+        figure("runup.png", fig, &mut report)?;
+    }
+    if let Some(t) = tables.get("gauge_x885") {
+        let fig = Figure::new(
+            "Free-surface elevation at x = 885 m",
+            "t after impact (s)",
+            "η (m)",
+        )
+        .add("isph", t.points(AFTER_IMPACT, "elevation_m"), Style::Line);
+        figure("gauge_x885.png", fig, &mut report)?;
+    }
+    if let Some(t) = tables.get("entry_x-67") {
+        let fig = Figure::new(
+            "Landslide thickness at x = −67 m",
+            "t after impact (s)",
+            "thickness (m)",
+        )
+        .add(
+            "normal to the slope",
+            t.points(AFTER_IMPACT, "normal_m"),
+            Style::Line,
+        )
+        .add(
+            "vertical",
+            t.points(AFTER_IMPACT, "vertical_m"),
+            Style::Dashed,
+        );
+        figure("entry_x-67.png", fig, &mut report)?;
+    }
+    for (label, times) in [("entry", ENTRY_TIMES), ("runup", RUNUP_TIMES)] {
+        for t in times {
+            if let Some(name) = snapshot(dir, &case, impact.time_s + t, label, t)? {
+                report.figures.push(name);
+            }
+        }
+    }
+    write_markdown(dir, &report)?;
+    Ok(Some(report))
+}
+
+fn span(points: &[(f64, f64)]) -> (f64, f64) {
+    let lo = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+    let hi = points.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+    if lo <= hi { (lo, hi) } else { (0.0, 1.0) }
+}
+
+/// Frame times (model scale) and files from the PVD collection.
+fn frames(dir: &Path) -> Result<Vec<(f64, String)>> {
+    let pvd = std::fs::read_to_string(dir.join("particles.pvd")).unwrap_or_default();
+    let attr = |line: &str, key: &str| -> Option<String> {
+        let start = line.find(&format!("{key}=\""))? + key.len() + 2;
+        let end = start + line[start..].find('"')?;
+        Some(line[start..end].to_string())
+    };
+    Ok(pvd
+        .lines()
+        .filter_map(|l| Some((attr(l, "timestep")?.parse().ok()?, attr(l, "file")?)))
+        .collect())
+}
+
+/// A PNG of the frame nearest to prototype time `time` (since the start), particles coloured
+/// by material; `None` without frames or when the nearest is more than 1 s away.
+fn snapshot(
+    dir: &Path,
+    case: &Case,
+    time: f64,
+    label: &str,
+    after_impact: f64,
+) -> Result<Option<String>> {
+    let root = case.output.froude_scale.sqrt();
+    let Some((frame_time, file)) = frames(dir)?.into_iter().min_by(|a, b| {
+        (a.0 * root - time)
+            .abs()
+            .total_cmp(&(b.0 * root - time).abs())
+    }) else {
+        return Ok(None);
+    };
+    if (frame_time * root - time).abs() > 1.0 {
+        return Ok(None);
+    }
+    let frame = read_snapshot(&dir.join(&file))?;
+    let lambda = case.output.froude_scale;
+    let names: Vec<&String> = case.materials.keys().collect();
+    let mut fig = Figure::new(
+        format!(
+            "{label}: t = {after_impact:.2} s after impact (frame at {:.2} s)",
+            frame_time * root - (time - after_impact)
+        ),
+        "x (m)",
+        "z (m)",
+    );
+    let select = |keep: &dyn Fn(usize) -> bool| -> Vec<(f64, f64)> {
+        (0..frame.position.len())
+            .filter(|&i| keep(i))
+            .map(|i| (frame.position[i][0] * lambda, frame.position[i][1] * lambda))
+            .collect()
+    };
+    fig = fig.add("wall", select(&|i| frame.kind[i] == 1), Style::Dots);
+    for (phase, name) in names.iter().enumerate() {
+        let points = select(&|i| frame.kind[i] == 0 && frame.phase[i] == phase as i32);
+        fig = fig.add(name.as_str(), points, Style::Dots);
+    }
+    let name = format!("snapshot_{label}_{after_impact:05.2}s.png");
+    save_png(&fig, &dir.join(&name))?;
+    Ok(Some(name))
+}
+
+fn write_markdown(dir: &Path, r: &Report) -> Result<()> {
+    let mut md = String::new();
+    let _ = writeln!(md, "# {}: landslide and tsunami report\n", r.case);
+    let _ = writeln!(
+        md,
+        "All values at prototype (field) scale{}; t = 0 when the slide front crosses x = 0. \
+         Reference values: ../shared/docs/lituya-case-notes.md §2.\n",
+        if r.froude_scale != 1.0 {
+            format!(" (computed at 1:{}, Froude similarity)", r.froude_scale)
+        } else {
+            String::new()
+        }
+    );
+    let Some(impact) = r.impact else {
+        let _ = writeln!(
+            md,
+            "The slide front never reached x = 0: no impact, no report."
+        );
+        return write_atomic(&dir.join("report.md"), md.as_bytes()).map_err(Into::into);
+    };
+    let _ = writeln!(
+        md,
+        "| quantity | isph | reference | error |\n|---|---|---|---|"
+    );
+    let _ = writeln!(
+        md,
+        "| impact time since release | {:.2} s | | |",
+        impact.time_s
+    );
+    let _ = writeln!(
+        md,
+        "| mean slide velocity at impact (centre of mass) | {:.1} m/s | {IMPACT_REFERENCE_M_S} m/s | {} |",
+        impact.mean_speed_m_s,
+        relative(impact.mean_speed_m_s, IMPACT_REFERENCE_M_S)
+    );
+    let _ = writeln!(
+        md,
+        "| front velocity at impact | {:.1} m/s | | |",
+        impact.front_speed_m_s
+    );
+    if let (Some(t), Some(v)) = (
+        impact.centroid_crossing_after_impact_s,
+        impact.centroid_crossing_speed_m_s,
+    ) {
+        let _ = writeln!(
+            md,
+            "| centroid velocity as it crosses x = 0 | {v:.1} m/s (at t = {t:.2} s) | | |"
+        );
+    }
+    if let Some(p) = r.runup {
+        let _ = writeln!(
+            md,
+            "| maximum run-up | {:.0} m at t = {:.1} s, x = {:.0} m | {RUNUP_REFERENCE_M} m | {} |",
+            p.value_m,
+            p.time_after_impact_s,
+            p.x_m.unwrap_or(f64::NAN),
+            relative(p.value_m, RUNUP_REFERENCE_M)
+        );
+    }
+    if let Some(p) = r.gauge_x885 {
+        let _ = writeln!(
+            md,
+            "| maximum η at x = 885 m | {:.0} m at t = {:.1} s | ~150 m (lab, recalled, low confidence); 203 m (2024 mesh-free model) | |",
+            p.value_m, p.time_after_impact_s
+        );
+    }
+    if let Some(p) = r.max_amplitude {
+        let _ = writeln!(
+            md,
+            "| maximum water elevation in the channel | {:.0} m at t = {:.1} s, x = {:.0} m | 120–160 m (empirical, case-notes §2.2) | |",
+            p.value_m,
+            p.time_after_impact_s,
+            p.x_m.unwrap_or(f64::NAN)
+        );
+    }
+    if let Some(p) = r.entry_thickness {
+        let _ = writeln!(
+            md,
+            "| largest slide thickness at x = −67 m (normal) | {:.0} m at t = {:.1} s | 92 m initial, front ~+40 % (case-notes §1.2) | |",
+            p.value_m, p.time_after_impact_s
+        );
+    }
+    if let Some(n) = r.entry_pulses {
+        let _ = writeln!(
+            md,
+            "| pulses of the entry thickness above half its maximum | {n} | 1 (a coherent slide) | |"
+        );
+    }
+    let _ = writeln!(md);
+    for f in &r.figures {
+        let _ = writeln!(md, "![{f}]({f})\n");
+    }
+    write_atomic(&dir.join("report.md"), md.as_bytes())?;
+    let json = serde_json::to_string_pretty(r)?;
+    write_atomic(&dir.join("report.json"), json.as_bytes())?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pulses;
+
+    #[test]
+    fn pulses_count_separate_rises() {
+        assert_eq!(pulses(&[0.0, 1.0, 4.0, 3.0, 1.0, 0.0]), 1);
+        assert_eq!(pulses(&[0.0, 4.0, 0.0, 3.0, 0.0]), 2);
+        assert_eq!(pulses(&[0.0, 0.0]), 0);
+    }
+}

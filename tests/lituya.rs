@@ -1,0 +1,130 @@
+//! The Lituya Bay measurements: the probes on shapes whose answers are known, and the field
+//! case run coarse through the impact into a report.
+
+use isph::case;
+use isph::probes::measure::{body_motion, highest_connected, layer_thickness};
+use isph::report::timeline::{AFTER_IMPACT, Table};
+use isph::run::{RunOptions, run};
+use isph::vector::Vector;
+use std::path::Path;
+
+const SHAPES: &str = r#"
+name = "shapes"
+[particles]
+dx = 0.05
+[time]
+end = 0.1
+[materials.water]
+density = 1000.0
+viscosity = 1.0e-3
+[materials.landslide]
+density = 1650.0
+viscosity = 1.0
+# A pool 0.5 m deep, and one lone drop above it that must not count as its crest.
+[[fluid]]
+material = "water"
+shape = "rectangle"
+min = [0.0, 0.0]
+max = [1.0, 0.5]
+[[fluid]]
+material = "water"
+shape = "rectangle"
+min = [0.5, 0.9]
+max = [0.55, 0.95]
+# A layer 0.2 m thick moving at 2 m/s.
+[[fluid]]
+material = "landslide"
+shape = "rectangle"
+min = [2.0, 0.0]
+max = [2.5, 0.2]
+velocity = { kind = "uniform", value = [2.0, 0.0] }
+"#;
+
+#[test]
+fn probes_measure_crest_layer_and_motion() {
+    let c = case::parse(SHAPES, "shapes", &[]).unwrap();
+    let (s, _) = case::build(&c).unwrap();
+    let phase = |name: &str| s.materials.iter().position(|m| m.name == name).unwrap() as u16;
+    let (water, slide) = (phase("water"), phase("landslide"));
+
+    let (top, _) = highest_connected(&s, water, 0.0, 1.0).unwrap();
+    assert!(
+        (top - 0.5).abs() < 1e-9,
+        "crest {top}: the lone drop counted"
+    );
+    assert_eq!(highest_connected(&s, water, 1.5, 3.0), None);
+
+    let (normal, vertical) = layer_thickness(&s, slide, Vector([2.25, 0.0]), Vector([0.0, 1.0]));
+    assert!((normal - 0.2).abs() < 1e-9 && (vertical - 0.2).abs() < 1e-9);
+    // Along a diagonal from the layer's corner the line leaves through the top at 0.2 √2.
+    let (diagonal, _) = layer_thickness(
+        &s,
+        slide,
+        Vector([2.0, 0.0]),
+        Vector([1.0, 1.0]).normalized_or_zero(),
+    );
+    assert!(
+        (diagonal - 0.2 * 2f64.sqrt()).abs() < 0.05,
+        "diagonal {diagonal}"
+    );
+
+    let m = body_motion(&s, slide).unwrap();
+    assert!((m.front_x - 2.475).abs() < 1e-9);
+    assert!((m.front_speed - 2.0).abs() < 1e-12 && (m.centroid_speed - 2.0).abs() < 1e-12);
+    assert!((m.centroid_x - 2.25).abs() < 1e-9);
+}
+
+/// The field case at dx = 24 m (a sixteenth of the particles) through the impact: the slide
+/// reaches the water, the report finds the impact and re-times every probe to it.
+#[test]
+fn lituya_gravity_runs_through_the_impact_into_a_report() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sets = [
+        "particles.dx=24".to_string(),
+        "time.end=14".to_string(),
+        "output.interval=2".to_string(),
+    ];
+    let c = case::load(&root.join("cases/lituya_gravity.toml"), &sets).unwrap();
+    let (state, built) = case::build(&c).unwrap();
+    let out = std::env::temp_dir().join(format!("isph-lituya-{}", std::process::id()));
+    let opts = RunOptions {
+        out: out.clone(),
+        force: true,
+        progress: false,
+    };
+    let summary = run(&c, state, built, &opts).unwrap();
+    assert!(summary.finished);
+    let report = isph::report::write(&out).unwrap().unwrap();
+    let impact = report.impact.expect("the slide reached x = 0");
+    // Released from rest 248 m up the slope, the front arrives after ~8–9 s; the centre of mass
+    // has fallen less than the 617 m that 110 m/s would need.
+    assert!(
+        (5.0..13.0).contains(&impact.time_s),
+        "impact at {}",
+        impact.time_s
+    );
+    assert!(
+        (20.0..110.0).contains(&impact.mean_speed_m_s),
+        "mean speed {}",
+        impact.mean_speed_m_s
+    );
+    for name in [
+        "runup",
+        "gauge_x885",
+        "entry_x-67",
+        "impact",
+        "max_amplitude",
+    ] {
+        let t = Table::read(&out.join(format!("probes/{name}.csv"))).unwrap();
+        assert_eq!(t.header[0], AFTER_IMPACT, "{name}");
+        let first = t.rows[0][0];
+        assert!(
+            (first + impact.time_s).abs() < 1e-9,
+            "{name} starts at {first}"
+        );
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("mean slide velocity at impact"));
+    assert!(out.join("entry_x-67.png").exists());
+    std::fs::remove_dir_all(&out).unwrap();
+}
