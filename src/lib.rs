@@ -46,5 +46,6 @@ pub mod run;
 pub mod simulation;
 pub mod state;
 pub mod step;
+pub mod sweep;
 pub mod validate;
 pub mod vector;

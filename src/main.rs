@@ -53,6 +53,23 @@ enum Command {
         #[arg(long)]
         fast: bool,
     },
+    /// Run a grid of variants of a case (in parallel) and table their key measurements.
+    Sweep {
+        case: PathBuf,
+        /// A case key and its values, e.g. --vary materials.landslide.rheology=bingham,power_law
+        /// (repeatable: the grid is every combination).
+        #[arg(long = "vary", value_name = "KEY=V1,V2,...")]
+        vary: Vec<isph::sweep::Axis>,
+        /// Settings shared by every point.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Output folder (default: runs/sweep_<case name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Runs at once (default: the core count).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// Write DIR/report.md and figures from a landslide run's probes (isph run does this at the
     /// end of every run with an `impact` probe).
     Report { dir: PathBuf },
@@ -183,6 +200,21 @@ fn real_main() -> Result<()> {
             if !failed.is_empty() {
                 bail!("validation failed: {}", failed.join(", "));
             }
+        }
+        Command::Sweep {
+            case,
+            vary,
+            sets,
+            out,
+            jobs,
+        } => {
+            let c = case::load(&case, &sets)?;
+            let out =
+                out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep_{}", c.name)));
+            let jobs =
+                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let table = isph::sweep::sweep(&case, &vary, &sets, &out, jobs)?;
+            println!("{}", table.display());
         }
         Command::Report { dir } => match isph::report::write(&dir)? {
             Some(_) => println!("{}", dir.join("report.md").display()),

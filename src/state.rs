@@ -114,8 +114,8 @@ pub struct Settings {
     pub eta2_h2: f64,
     /// Relaxation of the density-invariant PPE source (0: divergence-free only, as the paper).
     pub density_relaxation: f64,
-    /// Pressures below this are raised to it after the PPE solve (−∞: off).
-    pub minimum_pressure: f64,
+    /// Kernel-gradient correction L_i on (see `physics::gradient`).
+    pub kernel_correction: bool,
     /// PPE relative tolerance and iteration cap.
     pub ppe_tolerance: f64,
     pub ppe_max_iterations: usize,

@@ -176,7 +176,12 @@ pub fn step<const D: usize>(
         s.settings.free_surface_threshold,
         s.settings.dx,
     );
-    gradient::correction_matrices(p, &ws.neighbours.pairs, &mut ws.correction);
+    gradient::correction_matrices(
+        p,
+        &ws.neighbours.pairs,
+        s.settings.kernel_correction,
+        &mut ws.correction,
+    );
 
     // Rheology and phases: |D| (eqs. 17–19), µ(|D|) (§2.4), ρ̃ and µ̃ (eqs. 27–28).
     strain_rate::compute(s, &ws.neighbours.pairs, &mut ws.strain_tensor);
@@ -238,7 +243,7 @@ pub fn step<const D: usize>(
         let mut div = std::mem::take(&mut p.div_position);
         free_surface::divergence_of_position(p, pairs, &mut div);
         p.div_position = div;
-        gradient::correction_matrices(p, pairs, &mut ws.correction);
+        gradient::correction_matrices(p, pairs, s.settings.kernel_correction, &mut ws.correction);
         let p = &s.particles;
         let velocity_seen = |i: usize, j: usize| walls::velocity_seen_by(s, i, j);
         gradient::vector_gradient(

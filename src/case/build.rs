@@ -136,9 +136,12 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
                 report.fluid_overlaps += 1;
                 continue;
             }
-            let blocked = polylines.iter().any(|line| {
+            // Behind a wall counts only within its layers: a short wall (a lid, a piston) has
+            // no "behind" far away from it.
+            let blocked = case.wall.iter().zip(&polylines).any(|(spec, line)| {
                 let near = line.nearest(p);
-                !near.fluid_side || near.distance < 0.5 * dx * (1.0 - 1e-6)
+                near.distance < 0.5 * dx * (1.0 - 1e-6)
+                    || (!near.fluid_side && near.distance < (spec.layers as f64 + 0.5) * dx)
             });
             if blocked {
                 report.fluid_removed_near_walls += 1;
@@ -224,7 +227,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         eta2_h2: 0.01,
         ppe_tolerance: case.solver.tolerance,
         density_relaxation: case.solver.density_relaxation,
-        minimum_pressure: case.solver.minimum_pressure.unwrap_or(f64::NEG_INFINITY),
+        kernel_correction: case.solver.kernel_correction,
         ppe_max_iterations: case.solver.max_iterations,
         cfl: t.cfl,
         viscous_number: t.viscous_number,

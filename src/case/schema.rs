@@ -108,9 +108,11 @@ pub struct SolverSettings {
     /// divergence-free projection).
     #[serde(default)]
     pub density_relaxation: f64,
-    /// Lowest gauge pressure the velocity correction uses, Pa (cavitation: none by default).
-    #[serde(default)]
-    pub minimum_pressure: Option<f64>,
+    /// Kernel-gradient correction L_i (Bonet & Lok 1999) in gradients, divergences and the
+    /// PPE's consistency term; off, the plain kernel gradient, as Lind et al. (2012) and
+    /// Xenakis et al. (2017) use.
+    #[serde(default = "defaults::yes")]
+    pub kernel_correction: bool,
 }
 
 impl Default for SolverSettings {
@@ -119,7 +121,7 @@ impl Default for SolverSettings {
             tolerance: defaults::tolerance(),
             max_iterations: defaults::max_iterations(),
             density_relaxation: 0.0,
-            minimum_pressure: None,
+            kernel_correction: true,
         }
     }
 }

@@ -52,9 +52,6 @@ pub fn check(c: &Case) -> Vec<String> {
             c.output.froude_scale
         ));
     }
-    if c.solver.minimum_pressure.is_some_and(|p| !p.is_finite()) {
-        p.push("solver.minimum_pressure: must be a finite pressure in Pa".to_string());
-    }
     if !(0.0..=1.0).contains(&c.solver.density_relaxation) {
         p.push(format!(
             "solver.density_relaxation = {}: must be in [0, 1]",

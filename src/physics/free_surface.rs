@@ -91,10 +91,6 @@ pub fn detect<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, thresho
     }
 }
 
-/// Half-angle cosine of the cone along the outward normal that must be empty of filled
-/// neighbours for a particle to be on the surface (45°).
-pub const OPEN_CONE_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
-
 /// Unit outward normal −Σ_j V_j ∇_i W_ij / |…| (zero where the sum vanishes).
 pub fn outward_normal<const D: usize>(
     p: &Particles<D>,

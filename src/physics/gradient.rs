@@ -14,14 +14,16 @@ use rayon::prelude::*;
 /// ill-conditioned (splash, corners) and the identity is used instead.
 pub const MIN_MOMENT_DETERMINANT: f64 = 0.1;
 
+/// L_i for every particle; the identity everywhere when `enabled` is false.
 pub fn correction_matrices<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
+    enabled: bool,
     out: &mut Vec<Matrix<D>>,
 ) {
     out.resize(p.len(), Matrix::identity());
     out.par_iter_mut().enumerate().for_each(|(i, l)| {
-        if p.kind[i] == Kind::Dummy {
+        if p.kind[i] == Kind::Dummy || !enabled {
             *l = Matrix::identity();
             return;
         }

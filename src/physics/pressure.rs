@@ -471,7 +471,7 @@ impl<const D: usize> Ppe<D> {
             let mean = fluid.iter().sum::<f64>() / fluid.len().max(1) as f64;
             self.solution.iter_mut().for_each(|x| *x -= mean);
         }
-        self.write_pressures(&mut s.particles, s.settings.minimum_pressure);
+        self.write_pressures(&mut s.particles);
         correct_velocity(&mut s.particles, pairs, l, u_star, dt);
         Ok(PpeStats {
             iterations,
@@ -481,15 +481,12 @@ impl<const D: usize> Ppe<D> {
         })
     }
 
-    /// Copies the solution to the particles, raised to `floor` (the cavitation limit: where
-    /// the solve asks for more tension than the liquid holds, it breaks and the pressure stays
-    /// at the floor), and continues it to the dummy particles.
-    fn write_pressures(&self, p: &mut Particles<D>, floor: f64) {
+    fn write_pressures(&self, p: &mut Particles<D>) {
         let n = p.len();
         for i in 0..n {
             let r = self.row_of[i];
             if r != NO_ROW {
-                p.pressure[i] = self.solution[r as usize].max(floor);
+                p.pressure[i] = self.solution[r as usize];
             }
         }
         let dummy: Vec<f64> = (0..n)

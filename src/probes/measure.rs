@@ -76,7 +76,7 @@ pub fn front(s: &State<2>, phase: u16) -> Option<f64> {
 
 /// A particle of a connected body has at least this many particles of its material within
 /// `CLUSTER_RADIUS` dx: single splash particles and pairs do not count as a crest or a run-up.
-pub const CLUSTER_NEIGHBOURS: usize = 3;
+pub const CLUSTER_NEIGHBOURS: usize = 5;
 pub const CLUSTER_RADIUS: f64 = 2.0;
 
 /// The highest particle of a material with x in [x_start, x_end] that belongs to a connected
@@ -105,10 +105,15 @@ pub fn highest_connected(s: &State<2>, phase: u16, x_start: f64, x_end: f64) -> 
     })
 }
 
-/// Thickness of a material's layer above a point on a slope: measured along `normal` (unit,
-/// pointing out of the slope) from the particles within dx/2 of the normal line, and
-/// vertically from those within dx/2 of the vertical line. Each is the farthest particle's
-/// distance plus dx/2, or 0 when none is there.
+/// Largest gap, in dx, between successive particles along a probe line that still counts as
+/// one layer.
+pub const LAYER_GAP: f64 = 2.0;
+
+/// Thickness of a material's layer on a slope at `point`: along `normal` (unit, out of the
+/// slope) and vertically. Along each line, the particles within dx/2 of it are taken outward
+/// from the slope while no gap exceeds `LAYER_GAP` dx (splash above the layer does not count);
+/// the thickness is the last one's distance plus dx/2, or 0 when no particle lies within
+/// `LAYER_GAP` dx of the slope.
 pub fn layer_thickness(
     s: &State<2>,
     phase: u16,
@@ -117,24 +122,25 @@ pub fn layer_thickness(
 ) -> (f64, f64) {
     let p = &s.particles;
     let dx = s.settings.dx;
-    let up = Vector([0.0, 1.0]);
-    let along = |r: Vector<2>, n: Vector<2>| {
-        let d = r - point;
-        let a = d.dot(&n);
-        let off = (d - n * a).norm();
-        (off <= 0.5 * dx && a > 0.0).then_some(a + 0.5 * dx)
+    let thickness_along = |n: Vector<2>| {
+        let mut along: Vec<f64> = particles_of(s, phase)
+            .filter_map(|i| {
+                let d = p.position[i] - point;
+                let a = d.dot(&n);
+                ((d - n * a).norm() <= 0.5 * dx && a > 0.0).then_some(a)
+            })
+            .collect();
+        along.sort_by(f64::total_cmp);
+        let mut top = 0.0;
+        for a in along {
+            if a - top > LAYER_GAP * dx {
+                break;
+            }
+            top = a;
+        }
+        if top > 0.0 { top + 0.5 * dx } else { 0.0 }
     };
-    let mut thickness = (0.0_f64, 0.0_f64);
-    for i in particles_of(s, phase) {
-        let r = p.position[i];
-        if let Some(a) = along(r, normal) {
-            thickness.0 = thickness.0.max(a);
-        }
-        if let Some(a) = along(r, up) {
-            thickness.1 = thickness.1.max(a);
-        }
-    }
-    thickness
+    (thickness_along(normal), thickness_along(Vector([0.0, 1.0])))
 }
 
 /// How a body of one material moves: its front (largest x) and the mean speed of the particles
