@@ -318,8 +318,8 @@ mod tests {
     fn empty_frame_is_well_formed() {
         let xml = String::from_utf8(encode_vtu(&[], &[])).unwrap();
         assert!(xml.contains("NumberOfPoints=\"0\""));
-        let raw = array_bytes(&xml, "Name=\"connectivity\"");
-        assert_eq!(raw, 0u64.to_le_bytes());
+        // A zero byte-count header and no payload (`array_payload` checks the header).
+        assert!(array_bytes(&xml, "Name=\"connectivity\"").is_empty());
     }
 
     #[test]
