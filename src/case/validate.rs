@@ -262,7 +262,9 @@ pub fn check(c: &Case) -> Vec<String> {
                     "probe.{k}.normal = {normal:?}: must be a non-zero direction"
                 ));
             }
-            ProbeSpec::Highest { x_start, x_end, .. } if !(x_start <= x_end) => {
+            ProbeSpec::Highest { x_start, x_end, .. }
+                if x_start.is_nan() || x_end.is_nan() || x_start > x_end =>
+            {
                 p.push(format!(
                     "probe.{k}.x_start = {x_start}: must not exceed x_end = {x_end}"
                 ));
