@@ -128,6 +128,12 @@ fn real_main() -> Result<()> {
                 }
             }
             let s = result?;
+            if s.escaped_particles > 0 {
+                eprintln!(
+                    "note: {} fluid particles left the domain and were removed (summary.json: escaped_particles)",
+                    s.escaped_particles
+                );
+            }
             println!(
                 "done: {} steps to t = {:.4} s in {:.1} s ({:.2e} particle-steps/s), PPE {:.1} iterations/step (max {}), Δt {:.2e}–{:.2e} s, output {}",
                 s.steps,

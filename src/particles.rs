@@ -113,14 +113,15 @@ impl<const D: usize> Particles<D> {
     }
 
     /// Reorders every array so that new index `n` holds old particle `order[n]`, and remaps the
-    /// wall-owner indices accordingly.
+    /// wall-owner indices accordingly. Particles missing from `order` are dropped; they must not
+    /// own dummies (fluid particles never do).
     pub fn permute(&mut self, order: &[u32]) {
-        assert_eq!(order.len(), self.len());
+        assert!(order.len() <= self.len());
         fn gather<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
             let new: Vec<T> = order.iter().map(|&o| v[o as usize]).collect();
             *v = new;
         }
-        let mut new_index_of_old = vec![0u32; order.len()];
+        let mut new_index_of_old = vec![u32::MAX; self.len()];
         for (new, &old) in order.iter().enumerate() {
             new_index_of_old[old as usize] = new as u32;
         }

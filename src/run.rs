@@ -76,6 +76,8 @@ pub struct Summary {
     pub time_step: TimeStepHistory,
     /// Relative change of the total fluid mass since the start.
     pub mass_error: f64,
+    /// Fluid particles removed after leaving the domain box.
+    pub escaped_particles: usize,
     /// Relative change since the start of the mean kernel volume fraction Σ_j V_j W_ij of
     /// interior fluid particles (compression shows here; Σ V_i itself is constant).
     pub volume_error: f64,
@@ -341,6 +343,7 @@ impl Tally {
         summary.time_step.limited_by = self.limits.clone();
         let (mass, volume) = fluid_totals(s, pairs);
         summary.mass_error = (mass - self.mass0) / self.mass0;
+        summary.escaped_particles = s.escaped;
         summary.volume_error = (volume - self.volume0) / self.volume0;
         summary.frames = frames;
     }

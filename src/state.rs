@@ -152,6 +152,8 @@ pub struct State<const D: usize> {
     /// The time wall velocities are read at: during a step the step's end time tⁿ⁺¹ (the state
     /// the PPE and viscous terms aim for), otherwise `time`.
     pub wall_clock: f64,
+    /// Fluid particles removed after leaving the domain box (splash thrown out of it).
+    pub escaped: usize,
 }
 
 impl<const D: usize> State<D> {

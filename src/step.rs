@@ -97,6 +97,15 @@ pub enum StepError {
         floor: f64,
         limit: Limit,
     },
+    #[error(
+        "step {step} at t = {time:.6} s: {escaped} fluid particles have left the domain box, more than {max_percent} % of the fluid: the flow is unstable or the domain too small"
+    )]
+    Escaped {
+        step: u64,
+        time: f64,
+        escaped: usize,
+        max_percent: f64,
+    },
     #[error("step {step} at t = {time:.6} s: non-finite {field} at particle {index} (id {id})")]
     NonFinite {
         step: u64,
@@ -105,6 +114,39 @@ pub enum StepError {
         index: usize,
         id: u32,
     },
+}
+
+/// Above this share of the fluid, particles leaving the domain stop the run.
+pub const MAX_ESCAPED_FRACTION: f64 = 0.01;
+
+/// Removes fluid particles outside the domain box now or after a predictor step of `dt`: a
+/// splash particle thrown out of the domain is dropped (and counted in `State::escaped`) rather
+/// than ending the run, unless more than `MAX_ESCAPED_FRACTION` of the fluid has gone.
+fn remove_escaped<const D: usize>(s: &mut State<D>, dt: f64) -> Result<(), StepError> {
+    let p = &s.particles;
+    let stays = |i: usize| {
+        p.kind[i] != Kind::Fluid || {
+            let mut ahead = p.position[i] + p.velocity[i] * dt;
+            s.domain.wrap(&mut ahead);
+            s.domain.contains(&p.position[i]) && s.domain.contains(&ahead)
+        }
+    };
+    let keep: Vec<u32> = (0..p.len() as u32).filter(|&i| stays(i as usize)).collect();
+    if keep.len() == p.len() {
+        return Ok(());
+    }
+    s.escaped += p.len() - keep.len();
+    s.particles.permute(&keep);
+    let fluid = s.particles.count(Kind::Fluid) + s.escaped;
+    if s.escaped as f64 > MAX_ESCAPED_FRACTION * fluid as f64 {
+        return Err(StepError::Escaped {
+            step: s.step,
+            time: s.time,
+            escaped: s.escaped,
+            max_percent: 100.0 * MAX_ESCAPED_FRACTION,
+        });
+    }
+    Ok(())
 }
 
 /// Stores particles in cell order, so that neighbours are close in memory.
@@ -137,6 +179,7 @@ pub fn step<const D: usize>(
         time,
         cause,
     };
+    remove_escaped(s, 0.0)?;
     if s.settings.reorder_interval > 0 && s.step % s.settings.reorder_interval as u64 == 0 {
         reorder(s, ws)?;
     }
@@ -153,6 +196,7 @@ pub fn step<const D: usize>(
         });
     }
     dt = dt.min(max_dt);
+    remove_escaped(s, dt)?;
     // Wall velocities within the step are those at its end, the state the projection aims for.
     s.wall_clock = s.time + dt;
     walls::impose_velocity(s);

@@ -252,6 +252,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         time: 0.0,
         step: 0,
         wall_clock: 0.0,
+        escaped: 0,
     };
     Ok((state, report))
 }
