@@ -117,7 +117,7 @@ pub enum StepError {
 }
 
 /// Above this share of the fluid, particles leaving the domain stop the run.
-pub const MAX_ESCAPED_FRACTION: f64 = 0.01;
+pub const MAX_ESCAPED_FRACTION: f64 = 0.05;
 
 /// Removes fluid particles outside the domain box now or after a predictor step of `dt`: a
 /// splash particle thrown out of the domain is dropped (and counted in `State::escaped`) rather

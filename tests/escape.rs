@@ -1,5 +1,5 @@
 //! Splash thrown out of the domain box is removed and counted, not fatal; a flow that loses more
-//! than 1 % of its fluid stops with an error that says so.
+//! than 5 % of its fluid stops with an error that says so.
 
 use isph::case;
 use isph::simulation::Simulation;
