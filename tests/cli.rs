@@ -225,3 +225,48 @@ fn rheology_and_viscous_settings_that_cannot_work_are_refused_by_key() {
         stderr(&o)
     );
 }
+
+#[test]
+fn report_and_sweep_refuse_what_they_cannot_do() {
+    // A run folder without a landslide impact probe has no report.
+    let out = temp("no-impact");
+    let o = isph(&[
+        "run",
+        "cases/hydrostatic.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "time.end=0.01",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = isph(&["report", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("impact"), "{}", stderr(&o));
+    // A sweep needs an axis, and every grid point must be a valid case before anything runs.
+    let o = isph(&[
+        "sweep",
+        "cases/hydrostatic.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--vary"),
+        "{}",
+        stderr(&o)
+    );
+    let o = isph(&[
+        "sweep",
+        "cases/hydrostatic.toml",
+        "--vary",
+        "particles.dx=0.02,-1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("particles.dx"),
+        "{}",
+        stderr(&o)
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
