@@ -43,6 +43,28 @@ pub enum RunError {
     Setup(String),
     #[error("the run stopped: {cause} (last good frame and summary are in {out})")]
     Step { cause: StepError, out: PathBuf },
+    #[error(
+        "interrupted at t = {time:.6} s by a signal; the frame of that moment, the probes and the summary are in {out}"
+    )]
+    Interrupted { time: f64, out: PathBuf },
+}
+
+/// Set by SIGINT or SIGTERM; the run loop stops cleanly at the end of the step.
+static STOP_REQUESTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+extern "C" fn request_stop(_signal: libc::c_int) {
+    // Only an atomic store: async-signal-safe.
+    STOP_REQUESTED.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// Makes Ctrl-C and SIGTERM end the run after the current step instead of killing it.
+fn catch_stop_signals() {
+    let handler = request_stop as extern "C" fn(libc::c_int) as libc::sighandler_t;
+    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+    unsafe {
+        libc::signal(libc::SIGINT, handler);
+        libc::signal(libc::SIGTERM, handler);
+    }
 }
 
 /// Per-limit counts of the time-step constraint that set Δt.
@@ -227,8 +249,14 @@ pub fn run(
     let mut next_probe = case.output.probe_interval;
     let end = case.time.end;
 
+    catch_stop_signals();
+    let mut interrupted = false;
     let result = loop {
         if sim.state.time >= end * (1.0 - 1e-12) {
+            break Ok(());
+        }
+        if STOP_REQUESTED.swap(false, std::sync::atomic::Ordering::SeqCst) {
+            interrupted = true;
             break Ok(());
         }
         let remaining = end - sim.state.time;
@@ -295,6 +323,18 @@ pub fn run(
         frames.count,
     );
     match result {
+        Ok(()) if interrupted => {
+            if case.output.frames {
+                frames.write(&sim.state, "frame").map_err(io)?;
+            }
+            summary.frames = frames.count;
+            summary.error = Some("interrupted by a signal".to_string());
+            write_summary(&out, &summary).map_err(io)?;
+            Err(RunError::Interrupted {
+                time: sim.state.time,
+                out,
+            })
+        }
         Ok(()) => {
             summary.finished = true;
             write_summary(&out, &summary).map_err(io)?;

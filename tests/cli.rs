@@ -270,3 +270,42 @@ fn report_and_sweep_refuse_what_they_cannot_do() {
     );
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn ctrl_c_ends_the_run_cleanly_with_a_frame_and_a_summary() {
+    let out = temp("interrupt");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_isph"))
+        .args([
+            "run",
+            "cases/dam_break.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "time.end=100",
+            "--quiet",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until it is stepping (a step row is written), then interrupt it as Ctrl-C would.
+    let steps = out.join("steps.csv");
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&steps).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(started.elapsed().as_secs() < 60, "the run never started");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    // SAFETY: sending a signal to our own child process.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGINT);
+    }
+    let o = child.wait_with_output().unwrap();
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"finished\": false") && summary.contains("interrupted by a signal"));
+    // The moment of the interruption is a frame in the collection.
+    let pvd = std::fs::read_to_string(out.join("particles.pvd")).unwrap();
+    assert!(pvd.matches("<DataSet").count() >= 2, "{pvd}");
+    let _ = std::fs::remove_dir_all(&out);
+}
