@@ -274,7 +274,7 @@ fn report_and_sweep_refuse_what_they_cannot_do() {
 #[test]
 fn ctrl_c_ends_the_run_cleanly_with_a_frame_and_a_summary() {
     let out = temp("interrupt");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_isph"))
+    let child = Command::new(env!("CARGO_BIN_EXE_isph"))
         .args([
             "run",
             "cases/dam_break.toml",
