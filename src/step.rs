@@ -131,10 +131,11 @@ fn remove_escaped<const D: usize>(s: &mut State<D>, dt: f64) -> Result<(), StepE
             s.domain.contains(&p.position[i]) && s.domain.contains(&ahead)
         }
     };
-    let keep: Vec<u32> = (0..p.len() as u32).filter(|&i| stays(i as usize)).collect();
-    if keep.len() == p.len() {
+    // The usual case, nobody leaves, allocates nothing.
+    if (0..p.len()).all(stays) {
         return Ok(());
     }
+    let keep: Vec<u32> = (0..p.len() as u32).filter(|&i| stays(i as usize)).collect();
     s.escaped += p.len() - keep.len();
     s.particles.permute(&keep);
     let fluid = s.particles.count(Kind::Fluid) + s.escaped;
