@@ -45,6 +45,20 @@ impl PvdWriter {
 }
 
 /// The .pvd text for `(time, relative file)` entries.
+/// The (time, file) entries of a collection `encode_pvd` wrote.
+pub fn read_pvd(path: &Path) -> io::Result<Vec<(f64, String)>> {
+    let text = std::fs::read_to_string(path)?;
+    let attr = |line: &str, key: &str| -> Option<String> {
+        let start = line.find(&format!("{key}=\""))? + key.len() + 2;
+        let end = start + line[start..].find('"')?;
+        Some(line[start..end].to_string())
+    };
+    Ok(text
+        .lines()
+        .filter_map(|l| Some((attr(l, "timestep")?.parse().ok()?, attr(l, "file")?)))
+        .collect())
+}
+
 pub fn encode_pvd(entries: &[(f64, String)]) -> String {
     let mut xml = String::new();
     xml.push_str("<?xml version=\"1.0\"?>\n");
@@ -77,6 +91,8 @@ mod tests {
         assert_eq!(one.matches("<DataSet ").count(), 1);
         pvd.add(0.125, "frames/f_0001.vtu").unwrap();
         let two = std::fs::read_to_string(&path).unwrap();
+        // The report reads collections back: every entry returns exactly.
+        assert_eq!(read_pvd(&path).unwrap(), pvd.entries());
         std::fs::remove_file(&path).unwrap();
         assert!(two.contains("timestep=\"0e0\" group=\"\" part=\"0\" file=\"frames/f_0000.vtu\""));
         assert!(

@@ -9,6 +9,7 @@
 pub mod timeline;
 
 use crate::case::Case;
+use crate::output::pvd::read_pvd;
 use crate::output::vtu_read::read_snapshot;
 use crate::output::write_atomic;
 use crate::plot::{Figure, Style, save_png};
@@ -209,20 +210,6 @@ fn span(points: &[(f64, f64)]) -> (f64, f64) {
     if lo <= hi { (lo, hi) } else { (0.0, 1.0) }
 }
 
-/// Frame times (model scale) and files from the PVD collection.
-fn frames(dir: &Path) -> Result<Vec<(f64, String)>> {
-    let pvd = std::fs::read_to_string(dir.join("particles.pvd")).unwrap_or_default();
-    let attr = |line: &str, key: &str| -> Option<String> {
-        let start = line.find(&format!("{key}=\""))? + key.len() + 2;
-        let end = start + line[start..].find('"')?;
-        Some(line[start..end].to_string())
-    };
-    Ok(pvd
-        .lines()
-        .filter_map(|l| Some((attr(l, "timestep")?.parse().ok()?, attr(l, "file")?)))
-        .collect())
-}
-
 /// A PNG of the frame nearest to prototype time `time` (since the start), particles coloured
 /// by material; `None` without frames or when the nearest is more than 1 s away.
 fn snapshot(
@@ -233,11 +220,15 @@ fn snapshot(
     after_impact: f64,
 ) -> Result<Option<String>> {
     let root = case.output.froude_scale.sqrt();
-    let Some((frame_time, file)) = frames(dir)?.into_iter().min_by(|a, b| {
-        (a.0 * root - time)
-            .abs()
-            .total_cmp(&(b.0 * root - time).abs())
-    }) else {
+    let Some((frame_time, file)) = read_pvd(&dir.join("particles.pvd"))
+        .unwrap_or_default()
+        .into_iter()
+        .min_by(|a, b| {
+            (a.0 * root - time)
+                .abs()
+                .total_cmp(&(b.0 * root - time).abs())
+        })
+    else {
         return Ok(None);
     };
     if (frame_time * root - time).abs() > 1.0 {
