@@ -44,6 +44,14 @@ pub struct Particles<const D: usize> {
     pub viscosity: Vec<f64>,
     /// Time t0 the particle first reached the water level (saturating materials; ∞ before).
     pub saturation_time: Vec<f64>,
+    /// Turbulent kinetic energy k in m²/s² (0 for laminar particles).
+    pub turbulent_energy: Vec<f64>,
+    /// Turbulent dissipation ε in m²/s³ (0 for laminar particles).
+    pub dissipation: Vec<f64>,
+    /// Kinematic eddy viscosity ν_T = C_µ k²/ε in m²/s (paper eq. 14 over ρ).
+    pub eddy_viscosity: Vec<f64>,
+    /// y⁺ = u_τ y/ν of a turbulent particle near a log-law wall (0 elsewhere).
+    pub wall_y_plus: Vec<f64>,
     /// Wall body index for wall and dummy particles (unused for fluid).
     pub wall_body: Vec<u16>,
     /// For a dummy particle: index of the wall particle it takes its pressure from. For a wall
@@ -96,6 +104,10 @@ impl<const D: usize> Particles<D> {
         self.strain_rate.push(0.0);
         self.viscosity.push(p.viscosity);
         self.saturation_time.push(f64::INFINITY);
+        self.turbulent_energy.push(0.0);
+        self.dissipation.push(0.0);
+        self.eddy_viscosity.push(0.0);
+        self.wall_y_plus.push(0.0);
         self.free_surface.push(false);
         self.div_position.push(D as f64);
         self.wall_body.push(p.wall_body);
@@ -138,6 +150,10 @@ impl<const D: usize> Particles<D> {
         gather(&mut self.strain_rate, order);
         gather(&mut self.viscosity, order);
         gather(&mut self.saturation_time, order);
+        gather(&mut self.turbulent_energy, order);
+        gather(&mut self.dissipation, order);
+        gather(&mut self.eddy_viscosity, order);
+        gather(&mut self.wall_y_plus, order);
         gather(&mut self.free_surface, order);
         gather(&mut self.div_position, order);
         gather(&mut self.wall_body, order);

@@ -18,6 +18,8 @@ pub struct Material {
     pub density: f64,
     pub law: ViscosityLaw,
     pub saturation: Option<Saturation>,
+    /// Carries k-ε turbulence (the water in the Lituya case; the slide stays laminar).
+    pub turbulent: bool,
 }
 
 /// Eqs. 24–25: from the time t0 a particle first reaches the initial water level, its density
@@ -77,6 +79,9 @@ pub enum WallCondition {
     NoSlip,
     /// No tangential stress: walls take no part in the viscous term.
     FreeSlip,
+    /// Wall function for turbulent particles (log law above the switch y⁺, linear below; see
+    /// `physics::turbulence`); no-slip for laminar ones.
+    LogLaw,
 }
 
 /// A rigid wall body: its boundary condition and its prescribed motion.
@@ -135,6 +140,8 @@ pub struct Settings {
     pub viscous_scheme: viscosity::Scheme,
     pub viscous_tolerance: f64,
     pub viscous_max_iterations: usize,
+    /// k-ε model constants; `None` when no material is turbulent.
+    pub turbulence: Option<crate::physics::turbulence::KEpsilon>,
 }
 
 /// Everything a step reads and advances.

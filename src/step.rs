@@ -8,7 +8,8 @@ use crate::particles::Kind;
 use crate::physics::pressure::{Ppe, PpeStats};
 use crate::physics::timestep::{self, Limit};
 use crate::physics::{
-    advect, free_surface, gradient, phases, saturation, shifting, strain_rate, viscosity, walls,
+    advect, free_surface, gradient, phases, saturation, shifting, strain_rate, turbulence,
+    viscosity, walls,
 };
 use crate::state::State;
 use crate::vector::{Matrix, Vector};
@@ -27,6 +28,10 @@ pub struct Workspace<const D: usize> {
     pub strain_tensor: Vec<Matrix<D>>,
     pub viscous: viscosity::ImplicitSolve<D>,
     pub ppe: Ppe<D>,
+    /// Wall-function shear acceleration (empty without turbulence).
+    pub wall_shear: Vec<Vector<D>>,
+    /// Shifting displacement of every particle in this step.
+    pub shifts: Vec<Vector<D>>,
 }
 
 impl<const D: usize> Workspace<D> {
@@ -41,6 +46,8 @@ impl<const D: usize> Workspace<D> {
             strain_tensor: Vec::new(),
             viscous: viscosity::ImplicitSolve::default(),
             ppe: Ppe::default(),
+            wall_shear: Vec::new(),
+            shifts: Vec::new(),
         })
     }
 }
@@ -231,13 +238,18 @@ pub fn step<const D: usize>(
     // Rheology and phases: |D| (eqs. 17–19), µ(|D|) (§2.4), ρ̃ and µ̃ (eqs. 27–28).
     strain_rate::compute(s, &ws.neighbours.pairs, &mut ws.strain_tensor);
     phases::smooth(s, &ws.neighbours.pairs);
+    // Turbulence (eqs. 12–14): ν_T of step n joins µ̃; k and ε advance; wall-function shear.
+    turbulence::update(s, &ws.neighbours.pairs, dt, &mut ws.wall_shear);
 
     // Intermediate velocity (eq. 6), then projection (eqs. 7–9).
     let viscous = viscosity::predict(
         s,
-        &ws.neighbours.pairs,
-        &ws.correction,
-        &ws.strain_tensor,
+        &viscosity::Inputs {
+            pairs: &ws.neighbours.pairs,
+            correction: &ws.correction,
+            strain_tensor: &ws.strain_tensor,
+            wall_shear: &ws.wall_shear,
+        },
         dt,
         &mut ws.velocity_star,
         &mut ws.viscous,
@@ -298,7 +310,9 @@ pub fn step<const D: usize>(
             velocity_seen,
             &mut ws.velocity_gradient,
         );
-        max_shift_dx = shifting::apply(s, pairs, &ws.velocity_gradient, dt).max_shift_dx;
+        max_shift_dx =
+            shifting::apply(s, pairs, &ws.velocity_gradient, dt, &mut ws.shifts).max_shift_dx;
+        turbulence::shift(s, pairs, &ws.correction, &ws.shifts);
     }
 
     check_finite(s)?;

@@ -84,3 +84,13 @@ fn piston_moves_exactly_as_eq_30_and_makes_the_simple_wave() {
 fn block_on_a_free_slip_slope_accelerates_at_g_sin_45() {
     assert!(check("free_slip_slope").passed());
 }
+
+#[test]
+fn turbulent_channel_matches_the_dns_with_log_law_walls() {
+    assert!(check("turbulent_channel").passed());
+}
+
+#[test]
+fn k_epsilon_leaves_laminar_poiseuille_unchanged() {
+    assert!(check("laminar_limit").passed());
+}

@@ -148,6 +148,10 @@ fn vtu_reads_back_in_vtk() {
         "strain_rate",
         "viscosity",
         "saturation_time",
+        "turbulent_energy",
+        "dissipation",
+        "eddy_viscosity",
+        "wall_y_plus",
         "extra",
     ];
     assert_eq!(v["names"], serde_json::json!(names));

@@ -161,6 +161,14 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
             });
         }
     }
+    // Initial k and ε of turbulent particles.
+    let turbulent = materials.iter().any(|m| m.turbulent);
+    for i in 0..particles.len() {
+        if particles.kind[i] == Kind::Fluid && materials[particles.phase[i] as usize].turbulent {
+            particles.turbulent_energy[i] = case.turbulence.initial_k;
+            particles.dissipation[i] = case.turbulence.initial_epsilon;
+        }
+    }
     report.fluid = particles.count(Kind::Fluid);
     report.wall = particles.count(Kind::Wall);
     report.dummy = particles.count(Kind::Dummy);
@@ -240,6 +248,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         viscous_scheme: case.viscous.scheme,
         viscous_tolerance: case.viscous.tolerance,
         viscous_max_iterations: case.viscous.max_iterations,
+        turbulence: turbulent.then(|| case.turbulence.model()),
     };
     let state = State {
         particles,

@@ -159,6 +159,7 @@ pub fn material(name: &str, spec: &MaterialSpec) -> Result<Material, Vec<String>
             density: spec.density,
             law,
             saturation,
+            turbulent: spec.turbulent,
         })
     } else {
         Err(problems)

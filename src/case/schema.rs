@@ -28,6 +28,8 @@ pub struct Case {
     pub shifting: ShiftingSettings,
     #[serde(default)]
     pub free_surface: FreeSurfaceSettings,
+    #[serde(default)]
+    pub turbulence: TurbulenceSettings,
     pub materials: BTreeMap<String, MaterialSpec>,
     #[serde(default)]
     pub fluid: Vec<FluidBlock>,
@@ -219,6 +221,66 @@ impl Default for FreeSurfaceSettings {
     }
 }
 
+/// k-ε constants (paper Table 1) and the wall function; used by materials with
+/// `turbulent = true`. Missing keys take the defaults of `physics::turbulence::KEpsilon`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TurbulenceSettings {
+    pub c_mu: f64,
+    pub c_epsilon1: f64,
+    pub c_epsilon2: f64,
+    pub sigma_k: f64,
+    pub sigma_epsilon: f64,
+    pub kappa: f64,
+    pub log_law_e: f64,
+    pub y_plus_switch: f64,
+    pub production_limit: f64,
+    pub k_min: f64,
+    pub epsilon_min: f64,
+    /// k and ε of every turbulent particle at t = 0 (m²/s², m²/s³).
+    pub initial_k: f64,
+    pub initial_epsilon: f64,
+}
+
+impl Default for TurbulenceSettings {
+    fn default() -> Self {
+        let m = crate::physics::turbulence::KEpsilon::default();
+        Self {
+            c_mu: m.c_mu,
+            c_epsilon1: m.c_epsilon1,
+            c_epsilon2: m.c_epsilon2,
+            sigma_k: m.sigma_k,
+            sigma_epsilon: m.sigma_epsilon,
+            kappa: m.kappa,
+            log_law_e: m.log_law_e,
+            y_plus_switch: m.y_plus_switch,
+            production_limit: m.production_limit,
+            k_min: m.k_min,
+            epsilon_min: m.epsilon_min,
+            initial_k: 1e-8,
+            initial_epsilon: 1e-8,
+        }
+    }
+}
+
+impl TurbulenceSettings {
+    pub fn model(&self) -> crate::physics::turbulence::KEpsilon {
+        crate::physics::turbulence::KEpsilon {
+            c_mu: self.c_mu,
+            c_epsilon1: self.c_epsilon1,
+            c_epsilon2: self.c_epsilon2,
+            sigma_k: self.sigma_k,
+            sigma_epsilon: self.sigma_epsilon,
+            kappa: self.kappa,
+            log_law_e: self.log_law_e,
+            y_plus_switch: self.y_plus_switch,
+            production_limit: self.production_limit,
+            k_min: self.k_min,
+            epsilon_min: self.epsilon_min,
+        }
+    }
+}
+
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
@@ -233,6 +295,9 @@ pub struct MaterialSpec {
     pub yield_stress: Option<f64>,
     /// N (power law, Herschel–Bulkley, Papanastasiou).
     pub exponent: Option<f64>,
+    /// Carries k-ε turbulence (see `[turbulence]`).
+    #[serde(default)]
+    pub turbulent: bool,
     /// Plateau ratio α of the bilinear models (paper eq. 22: order 100).
     pub alpha: Option<f64>,
     /// Papanastasiou growth m in s.

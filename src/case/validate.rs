@@ -28,6 +28,24 @@ pub fn check(c: &Case) -> Vec<String> {
     for (name, m) in &c.materials {
         positive(&format!("materials.{name}.density"), m.density);
     }
+    let t = &c.turbulence;
+    for (key, value) in [
+        ("c_mu", t.c_mu),
+        ("c_epsilon1", t.c_epsilon1),
+        ("c_epsilon2", t.c_epsilon2),
+        ("sigma_k", t.sigma_k),
+        ("sigma_epsilon", t.sigma_epsilon),
+        ("kappa", t.kappa),
+        ("log_law_e", t.log_law_e),
+        ("y_plus_switch", t.y_plus_switch),
+        ("production_limit", t.production_limit),
+        ("k_min", t.k_min),
+        ("epsilon_min", t.epsilon_min),
+        ("initial_k", t.initial_k),
+        ("initial_epsilon", t.initial_epsilon),
+    ] {
+        positive(&format!("turbulence.{key}"), value);
+    }
     if c.time.dt_min >= c.time.dt_max {
         p.push(format!(
             "time.dt_min = {} is not below time.dt_max = {}: no time step can satisfy both",

@@ -124,8 +124,9 @@ pub fn write_vtu(path: &Path, points: &[[f64; 3]], fields: &[Field]) -> io::Resu
 
 /// Builds the standard particle fields: velocity (3 comps), pressure, density, kind (Int: 0 fluid,
 /// 1 wall, 2 dummy), phase (Int), free_surface (Int 0/1), div_position, id (Int),
-/// smoothed_density, strain_rate |D|, viscosity µ̃, saturation_time t0 (−1 before the particle
-/// reaches the water), then extra caller-supplied fields appended.
+/// smoothed_density, strain_rate |D|, viscosity µ̃ (laminar plus eddy), saturation_time t0 (−1
+/// before the particle reaches the water), turbulent_energy k, dissipation ε, eddy_viscosity
+/// ν_T, wall_y_plus, then extra caller-supplied fields appended.
 pub fn write_particles<const D: usize>(
     path: &Path,
     p: &Particles<D>,
@@ -191,6 +192,22 @@ pub fn write_particles<const D: usize>(
         Field {
             name: "saturation_time",
             data: FieldData::Scalar(&saturation_time),
+        },
+        Field {
+            name: "turbulent_energy",
+            data: FieldData::Scalar(&p.turbulent_energy),
+        },
+        Field {
+            name: "dissipation",
+            data: FieldData::Scalar(&p.dissipation),
+        },
+        Field {
+            name: "eddy_viscosity",
+            data: FieldData::Scalar(&p.eddy_viscosity),
+        },
+        Field {
+            name: "wall_y_plus",
+            data: FieldData::Scalar(&p.wall_y_plus),
         },
     ];
     fields.extend_from_slice(extra);
@@ -409,6 +426,10 @@ mod tests {
                 "strain_rate",
                 "viscosity",
                 "saturation_time",
+                "turbulent_energy",
+                "dissipation",
+                "eddy_viscosity",
+                "wall_y_plus",
                 "extra",
                 "connectivity",
                 "offsets",

@@ -78,20 +78,23 @@ pub fn vector_gradient<const D: usize>(
     });
 }
 
-/// Corrected gradient of a scalar field at particle i, using `value_of(j)`.
+/// Corrected gradient of a scalar field at particle i, using `value_of(j)`; neighbours whose
+/// value is `None` are left out.
 pub fn scalar_gradient<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
     correction: &[Matrix<D>],
-    value_of: impl Fn(usize) -> f64,
+    value_of: impl Fn(usize) -> Option<f64>,
     i: usize,
 ) -> Vector<D> {
-    let fi = value_of(i);
+    let Some(fi) = value_of(i) else {
+        return Vector::zero();
+    };
     let mut g = Vector::zero();
     for k in pairs.range(i) {
         let j = pairs.neighbour[k] as usize;
-        if fills(p, j) {
-            g += corrected_grad(&correction[i], pairs, k) * (p.volume[j] * (value_of(j) - fi));
+        if let Some(fj) = value_of(j).filter(|_| fills(p, j)) {
+            g += corrected_grad(&correction[i], pairs, k) * (p.volume[j] * (fj - fi));
         }
     }
     g

@@ -11,6 +11,7 @@ pub mod saturation;
 pub mod shifting;
 pub mod strain_rate;
 pub mod timestep;
+pub mod turbulence;
 pub mod viscosity;
 pub mod wall_motion;
 pub mod walls;

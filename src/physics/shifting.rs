@@ -80,26 +80,25 @@ fn shift_of<const D: usize>(
     }
 }
 
-/// Shifts fluid particles and Taylor-corrects their velocity. `pairs` and `grad_u` are at the
-/// current (unshifted) positions; `div_position` must be current too.
+/// Shifts fluid particles and Taylor-corrects their velocity; the shifts are left in `shifts`
+/// for the other corrected fields. `pairs` and `grad_u` are at the current (unshifted)
+/// positions; `div_position` must be current too.
 pub fn apply<const D: usize>(
     s: &mut State<D>,
     pairs: &PairList<D>,
     grad_u: &[Matrix<D>],
     dt: f64,
+    shifts: &mut Vec<Vector<D>>,
 ) -> ShiftStats {
     let w_dx = s.kernel.w(s.settings.dx);
-    let shifts: Vec<Vector<D>> = (0..s.particles.len())
-        .into_par_iter()
-        .with_min_len(256)
-        .map(|i| {
-            if s.particles.kind[i] == Kind::Fluid {
-                shift_of(s, pairs, i, dt, w_dx)
-            } else {
-                Vector::zero()
-            }
-        })
-        .collect();
+    shifts.clear();
+    shifts.par_extend((0..s.particles.len()).into_par_iter().map(|i| {
+        if s.particles.kind[i] == Kind::Fluid {
+            shift_of(s, pairs, i, dt, w_dx)
+        } else {
+            Vector::zero()
+        }
+    }));
     let domain = s.domain;
     let p = &mut s.particles;
     p.position

@@ -42,16 +42,20 @@ pub fn velocity_gradient<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: u
         if !fills(p, j) {
             continue;
         }
+        let condition = (p.kind[j] != Kind::Fluid).then(|| walls::condition_for(s, i, j));
+        // The log-law profile is not linear down to the wall: fit the fluid alone.
+        if condition == Some(WallCondition::LogLaw) {
+            continue;
+        }
         let r: Vector<D> = pairs.rij[k];
         let weight = p.volume[j] * pairs.w[k] / r.norm_squared();
-        let du =
-            if p.kind[j] != Kind::Fluid && walls::condition_for(s, i, j) == WallCondition::NoSlip {
-                // The velocity continued through the wall (Morris et al. 1997), as the viscous term
-                // sees it: a plain wall velocity at the dummies would halve the shear at the wall.
-                (ui - s.wall_velocity(p.wall_body[j])) * walls::no_slip_factor(p, j, r)
-            } else {
-                ui - walls::velocity_seen_by(s, i, j)
-            };
+        let du = if condition == Some(WallCondition::NoSlip) {
+            // The velocity continued through the wall (Morris et al. 1997), as the viscous term
+            // sees it: a plain wall velocity at the dummies would halve the shear at the wall.
+            (ui - s.wall_velocity(p.wall_body[j])) * walls::no_slip_factor(p, j, r)
+        } else {
+            ui - walls::velocity_seen_by(s, i, j)
+        };
         a = a.add(&du.outer(&r).scale(weight));
         m = m.add(&r.outer(&r).scale(weight));
     }

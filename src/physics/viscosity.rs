@@ -77,7 +77,8 @@ fn morris_couplings<const D: usize>(
                 visit(Coupling::Fluid { j, c });
             }
             Kind::Wall | Kind::Dummy => {
-                if walls::condition_for(s, i, j) == WallCondition::FreeSlip {
+                // Free-slip: no shear; log-law: the wall function's shear (`wall_shear`).
+                if walls::condition_for(s, i, j) != WallCondition::NoSlip {
                     continue;
                 }
                 let beta = walls::no_slip_factor(p, j, pairs.rij[k]);
@@ -122,7 +123,7 @@ fn stress_divergence<const D: usize>(
                 let rho_j = p.smoothed_density[j];
                 tensor[j].scale(p.viscosity[j] / (rho_j * rho_j))
             }
-            _ if walls::condition_for(s, i, j) == WallCondition::FreeSlip => continue,
+            _ if walls::condition_for(s, i, j) != WallCondition::NoSlip => continue,
             _ => tau_i,
         };
         let mass = p.volume[j]
@@ -155,21 +156,35 @@ pub struct ViscousStats {
     pub iterations: usize,
 }
 
+/// What the viscous stage reads besides the state, all at r*.
+pub struct Inputs<'a, const D: usize> {
+    pub pairs: &'a PairList<D>,
+    pub correction: &'a [Matrix<D>],
+    /// D of every particle (for the stress-divergence operator).
+    pub strain_tensor: &'a [Matrix<D>],
+    /// Wall-function shear acceleration of every particle (empty: none; see `turbulence`).
+    pub wall_shear: &'a [Vector<D>],
+}
+
+impl<const D: usize> Inputs<'_, D> {
+    fn wall_shear(&self, i: usize) -> Vector<D> {
+        self.wall_shear.get(i).copied().unwrap_or_else(Vector::zero)
+    }
+}
+
 /// Writes u* for every particle: fluid from eq. (6), walls their prescribed velocity.
 pub fn predict<const D: usize>(
     s: &State<D>,
-    pairs: &PairList<D>,
-    correction: &[Matrix<D>],
-    tensor: &[Matrix<D>],
+    inputs: &Inputs<D>,
     dt: f64,
     u_star: &mut Vec<Vector<D>>,
     implicit: &mut ImplicitSolve<D>,
 ) -> Result<ViscousStats, SolveError> {
     let st = &s.settings;
     if st.viscous_scheme == Scheme::Implicit {
-        return predict_implicit(s, pairs, correction, dt, u_star, implicit);
+        return predict_implicit(s, inputs, dt, u_star, implicit);
     }
-    let p = &s.particles;
+    let (p, pairs) = (&s.particles, inputs.pairs);
     u_star.resize(p.len(), Vector::zero());
     u_star
         .par_iter_mut()
@@ -179,9 +194,11 @@ pub fn predict<const D: usize>(
             *u = if p.kind[i] == Kind::Fluid {
                 let a = match st.viscous_operator {
                     Operator::Morris => morris_acceleration(s, pairs, i),
-                    Operator::StressDivergence => stress_divergence(s, pairs, tensor, i),
+                    Operator::StressDivergence => {
+                        stress_divergence(s, pairs, inputs.strain_tensor, i)
+                    }
                 };
-                p.velocity[i] + (a + s.gravity) * dt
+                p.velocity[i] + (a + inputs.wall_shear(i) + s.gravity) * dt
             } else {
                 p.velocity[i]
             };
@@ -196,13 +213,12 @@ pub fn predict<const D: usize>(
 /// as an inviscid kick (an incremental pressure correction, van Kan 1986).
 fn predict_implicit<const D: usize>(
     s: &State<D>,
-    pairs: &PairList<D>,
-    correction: &[Matrix<D>],
+    inputs: &Inputs<D>,
     dt: f64,
     u_star: &mut Vec<Vector<D>>,
     w: &mut ImplicitSolve<D>,
 ) -> Result<ViscousStats, SolveError> {
-    let p = &s.particles;
+    let (p, pairs, correction) = (&s.particles, inputs.pairs, inputs.correction);
     let n = p.len();
     w.pressure_force.clear();
     w.pressure_force.par_extend((0..n).into_par_iter().map(|i| {
@@ -219,7 +235,7 @@ fn predict_implicit<const D: usize>(
             return p.velocity[i];
         }
         let mut diag = 1.0;
-        let mut rhs = p.velocity[i] + s.gravity * dt - pressure_force[i];
+        let mut rhs = p.velocity[i] + (s.gravity + inputs.wall_shear(i)) * dt - pressure_force[i];
         morris_couplings(s, pairs, i, |c| match c {
             Coupling::Fluid { j, c } => {
                 diag += dt * c;

@@ -3,6 +3,7 @@
 //! no-slip velocity, the dummy pressures, and the prescribed motion of wall bodies.
 
 use crate::particles::{Kind, Particles};
+use crate::physics::turbulence;
 use crate::state::{State, WallCondition};
 use crate::vector::Vector;
 use rayon::prelude::*;
@@ -29,12 +30,18 @@ pub fn no_slip_factor<const D: usize>(p: &Particles<D>, j: usize, rij: Vector<D>
 
 /// The condition between fluid particle i and wall/dummy particle j: the wall's own, unless i's
 /// material saturates, whose particles switch from its dry to its wet condition at t0 (§2.5).
+/// A log-law wall is no-slip for a laminar particle.
 pub fn condition_for<const D: usize>(s: &State<D>, i: usize, j: usize) -> WallCondition {
     let p = &s.particles;
-    match &s.materials[p.phase[i] as usize].saturation {
+    let condition = match &s.materials[p.phase[i] as usize].saturation {
         Some(sat) if s.time >= p.saturation_time[i] => sat.wet_wall,
         Some(sat) => sat.dry_wall,
         None => s.walls[p.wall_body[j] as usize].condition,
+    };
+    if condition == WallCondition::LogLaw && !turbulence::is_turbulent(s, i) {
+        WallCondition::NoSlip
+    } else {
+        condition
     }
 }
 
@@ -51,8 +58,8 @@ pub fn dummy_pressure_offset<const D: usize>(
 }
 
 /// Velocity of particle j as fluid particle i sees it in a gradient: its own for fluid; the wall
-/// velocity for a no-slip wall; for a free-slip wall, i's velocity with the normal component
-/// taken from the wall (no tangential shear against a frictionless wall).
+/// velocity for a no-slip wall; for a free-slip or log-law wall, i's velocity with the normal
+/// component taken from the wall (the log-law shear acts through the wall function instead).
 pub fn velocity_seen_by<const D: usize>(s: &State<D>, i: usize, j: usize) -> Vector<D> {
     let p = &s.particles;
     if p.kind[j] == Kind::Fluid {
@@ -61,7 +68,7 @@ pub fn velocity_seen_by<const D: usize>(s: &State<D>, i: usize, j: usize) -> Vec
     let wall = s.wall_velocity(p.wall_body[j]);
     match condition_for(s, i, j) {
         WallCondition::NoSlip => wall,
-        WallCondition::FreeSlip => {
+        WallCondition::FreeSlip | WallCondition::LogLaw => {
             let n = p.wall_normal[j];
             p.velocity[i] - n * (p.velocity[i] - wall).dot(&n)
         }

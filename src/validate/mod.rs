@@ -11,6 +11,7 @@ mod moving_walls;
 mod non_newtonian;
 mod operators;
 mod taylor_green;
+mod turbulent_channel;
 mod two_phase;
 
 use crate::case::{self, Case};
@@ -18,7 +19,7 @@ use crate::simulation::Simulation;
 use anyhow::{Context, Result};
 use std::path::Path;
 
-pub const NAMES: [&str; 11] = [
+pub const NAMES: [&str; 13] = [
     "operators",
     "hydrostatic",
     "poiseuille",
@@ -30,6 +31,8 @@ pub const NAMES: [&str; 11] = [
     "bingham",
     "piston",
     "free_slip_slope",
+    "turbulent_channel",
+    "laminar_limit",
 ];
 
 /// One checked quantity.
@@ -135,6 +138,8 @@ pub fn run(name: &str, out: &Path, fast: bool) -> Result<Report> {
         "bingham" => bingham::run(out, fast),
         "piston" => moving_walls::piston(out, fast),
         "free_slip_slope" => moving_walls::free_slip_slope(out, fast),
+        "turbulent_channel" => turbulent_channel::run(out, fast),
+        "laminar_limit" => turbulent_channel::laminar_limit(out, fast),
         other => anyhow::bail!("unknown validation '{other}' (known: {})", NAMES.join(", ")),
     }?;
     let json = serde_json::to_string_pretty(&report)?;

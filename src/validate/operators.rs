@@ -114,7 +114,7 @@ pub fn run(fast: bool) -> Result<Report> {
     relative(&mut r, "grad x, difference form", raw, 1.0006);
     let mut l = Vec::new();
     gradient::correction_matrices(&p, pairs, true, &mut l);
-    let g_top = gradient::scalar_gradient(&p, pairs, &l, |j| p.position[j][0], top(0));
+    let g_top = gradient::scalar_gradient(&p, pairs, &l, |j| Some(p.position[j][0]), top(0));
     relative(&mut r, "grad x, corrected, at the surface", g_top[0], 1.0);
     let grad_c: Vector<2> = pairs
         .range(top(0))
