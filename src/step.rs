@@ -28,6 +28,7 @@ pub struct Workspace<const D: usize> {
     pub strain_tensor: Vec<Matrix<D>>,
     pub viscous: viscosity::ImplicitSolve<D>,
     pub ppe: Ppe<D>,
+    pub turbulence: turbulence::Solve,
     /// Wall-function shear acceleration (empty without turbulence).
     pub wall_shear: Vec<Vector<D>>,
     /// Shifting displacement of every particle in this step.
@@ -46,6 +47,7 @@ impl<const D: usize> Workspace<D> {
             strain_tensor: Vec::new(),
             viscous: viscosity::ImplicitSolve::default(),
             ppe: Ppe::default(),
+            turbulence: turbulence::Solve::default(),
             wall_shear: Vec::new(),
             shifts: Vec::new(),
         })
@@ -60,6 +62,8 @@ pub struct StepStats {
     pub ppe: PpeStats,
     /// Iterations of the implicit viscous solve (0 when explicit).
     pub viscous_iterations: usize,
+    /// Iterations of the k and ε solves (0 without turbulence).
+    pub turbulence_iterations: usize,
     pub max_shift_dx: f64,
     pub pairs: usize,
     pub seconds: StageSeconds,
@@ -84,6 +88,12 @@ pub enum StepError {
     },
     #[error("step {step} at t = {time:.6} s: implicit viscous solve failed: {cause}")]
     Viscous {
+        step: u64,
+        time: f64,
+        cause: SolveError,
+    },
+    #[error("step {step} at t = {time:.6} s: k-ε solve failed: {cause}")]
+    Turbulence {
         step: u64,
         time: f64,
         cause: SolveError,
@@ -239,7 +249,18 @@ pub fn step<const D: usize>(
     strain_rate::compute(s, &ws.neighbours.pairs, &mut ws.strain_tensor);
     phases::smooth(s, &ws.neighbours.pairs);
     // Turbulence (eqs. 12–14): ν_T of step n joins µ̃; k and ε advance; wall-function shear.
-    turbulence::update(s, &ws.neighbours.pairs, dt, &mut ws.wall_shear);
+    let turbulence_iterations = turbulence::update(
+        s,
+        &ws.neighbours.pairs,
+        dt,
+        &mut ws.wall_shear,
+        &mut ws.turbulence,
+    )
+    .map_err(|cause| StepError::Turbulence {
+        step: step_no,
+        time,
+        cause,
+    })?;
 
     // Intermediate velocity (eq. 6), then projection (eqs. 7–9).
     let viscous = viscosity::predict(
@@ -324,6 +345,7 @@ pub fn step<const D: usize>(
         limit,
         ppe,
         viscous_iterations: viscous.iterations,
+        turbulence_iterations,
         max_shift_dx,
         pairs: ws.neighbours.pairs.pair_count(),
         seconds: StageSeconds {

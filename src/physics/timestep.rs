@@ -2,7 +2,6 @@
 //! body-force limits, and a cap. The limiting constraint is reported.
 
 use crate::particles::Kind;
-use crate::physics::turbulence;
 use crate::physics::viscosity::Scheme;
 use crate::state::State;
 
@@ -15,31 +14,21 @@ pub enum Limit {
     Viscous = 1,
     BodyForce = 2,
     Cap = 3,
-    /// Explicit diffusion of k and ε.
-    Turbulence = 4,
 }
 
 impl Limit {
-    pub const ALL: [Limit; 5] = [
-        Limit::Cfl,
-        Limit::Viscous,
-        Limit::BodyForce,
-        Limit::Cap,
-        Limit::Turbulence,
-    ];
+    pub const ALL: [Limit; 4] = [Limit::Cfl, Limit::Viscous, Limit::BodyForce, Limit::Cap];
     pub fn name(self) -> &'static str {
         match self {
             Limit::Cfl => "cfl",
             Limit::Viscous => "viscous",
             Limit::BodyForce => "body_force",
             Limit::Cap => "cap",
-            Limit::Turbulence => "turbulence",
         }
     }
 }
 
-/// Δt = min(C_CFL h/U_max, C_ν h²/ν_max, C_f √(h/|g|), Δt_max, C_ν h²/Γ_max) with Γ the
-/// largest k-ε diffusivity ν + ν_T/σ (explicit even when the viscous step is implicit).
+/// Δt = min(C_CFL h/U_max, C_ν h²/ν_max, C_f √(h/|g|), Δt_max).
 pub fn choose<const D: usize>(s: &State<D>) -> (f64, Limit) {
     let p = &s.particles;
     let h = s.h();
@@ -85,13 +74,6 @@ pub fn choose<const D: usize>(s: &State<D>) -> (f64, Limit) {
             Limit::BodyForce,
         ),
         (st.dt_max, Limit::Cap),
-        (
-            match turbulence::max_diffusivity(s) {
-                d if d > 0.0 => st.viscous_number * h * h / d,
-                _ => f64::INFINITY,
-            },
-            Limit::Turbulence,
-        ),
     ];
     candidates
         .into_iter()

@@ -10,9 +10,11 @@
 //!   the limit would cut the log-layer production to 30 %, so the square root was lost);
 //! - diffusion in the Morris form of eq. 12 over turbulent fluid neighbours only: no flux into
 //!   walls, the free surface or a laminar phase, i.e. ∂k/∂n = ∂ε/∂n = 0 there (§1.9 (40)–(41));
-//! - the update keeps the sources of eq. 12 explicit and the sinks implicit,
-//!   k ← (k + Δt(P + D_k))/(1 + Δt ε/k), ε ← (ε + Δt(C_ε1 εP/k + D_ε))/(1 + Δt C_ε2 ε/k),
-//!   which is eq. 12 to first order and keeps k and ε positive at any Δt (method-notes (38)).
+//! - the update keeps the sources of eq. 12 explicit (step-n values) and the sinks and the
+//!   diffusion implicit: (1 + Δt ε/k) k' − Δt D_k(k') = k + Δt P, and for ε with C_ε2 ε/k and
+//!   C_ε1 εP/k. This is eq. 12 to first order (the paper's update is fully explicit); it keeps k
+//!   and ε positive at any Δt (method-notes (38)), and the diffusion no longer bounds Δt where
+//!   an impact makes ν_T large (an explicit one stopped the Lituya run at the slide's entry).
 //!
 //! Wall function, for a turbulent particle with log-law wall particles in its support: its
 //! friction velocity u_τ solves u_t/u_τ = ln(E y⁺)/κ (y⁺ = u_τ y/ν) above the switch y⁺, or the
@@ -22,6 +24,7 @@
 //! fluid to half the kernel, so the fluid feels exactly ρu_τ² per unit wall area. In the first
 //! layer (y < dx) production is u_τ³/κy and ε = C_µ^¾ k^{3/2}/κy (the log-law equilibrium).
 
+use crate::linalg::{BiCgStab, CsrMatrix, SolveError};
 use crate::neighbours::PairList;
 use crate::particles::Kind;
 use crate::physics::{gradient, walls};
@@ -79,23 +82,6 @@ impl KEpsilon {
         self.production_limit.min(self.c_mu * rate * k / epsilon) * k * rate
     }
 
-    /// One step of eq. 12 at a particle, sources explicit and sinks implicit; `diffusion` holds
-    /// D_k and D_ε. Returns k and ε at the end of the step, floored.
-    pub fn advance(
-        &self,
-        k: f64,
-        epsilon: f64,
-        production: f64,
-        diffusion: (f64, f64),
-        dt: f64,
-    ) -> (f64, f64) {
-        let rate = epsilon / k;
-        let k_new = (k + dt * (production + diffusion.0)) / (1.0 + dt * rate);
-        let e_new = (epsilon + dt * (self.c_epsilon1 * rate * production + diffusion.1))
-            / (1.0 + dt * self.c_epsilon2 * rate);
-        (k_new.max(self.k_min), e_new.max(self.epsilon_min))
-    }
-
     /// ε of the log-law equilibrium at wall distance y: C_µ^¾ k^{3/2}/(κ y).
     pub fn wall_dissipation(&self, k: f64, y: f64) -> f64 {
         self.c_mu.powf(0.75) * k.powf(1.5) / (self.kappa * y)
@@ -133,25 +119,26 @@ pub fn is_turbulent<const D: usize>(s: &State<D>, i: usize) -> bool {
         && s.materials[s.particles.phase[i] as usize].turbulent
 }
 
-/// What one particle's update produced.
+/// What the wall function and the production give one particle, from the step-n values.
 #[derive(Clone, Copy)]
-struct Next<const D: usize> {
-    k: f64,
-    epsilon: f64,
-    /// ν_T from the step-n values, for this step's viscous term.
+struct Sources<const D: usize> {
+    production: f64,
+    /// ν_T from the step-n values, for this step's viscous term and diffusion.
     eddy_viscosity: f64,
     /// Wall-shear acceleration.
     shear: Vector<D>,
     y_plus: f64,
+    /// Wall distance of a first-layer particle (its ε is the log-law value).
+    first_layer: Option<f64>,
 }
 
-impl<const D: usize> Next<D> {
+impl<const D: usize> Sources<D> {
     const LAMINAR: Self = Self {
-        k: 0.0,
-        epsilon: 0.0,
+        production: 0.0,
         eddy_viscosity: 0.0,
         shear: Vector([0.0; D]),
         y_plus: 0.0,
+        first_layer: None,
     };
 }
 
@@ -159,52 +146,41 @@ fn laminar_nu<const D: usize>(s: &State<D>, j: usize) -> f64 {
     s.particles.viscosity[j] / s.particles.smoothed_density[j]
 }
 
-fn next_of<const D: usize>(
+fn sources_of<const D: usize>(
     s: &State<D>,
     m: &KEpsilon,
     pairs: &PairList<D>,
     i: usize,
-    dt: f64,
-) -> Next<D> {
+) -> Sources<D> {
     if !is_turbulent(s, i) {
-        return Next::LAMINAR;
+        return Sources::LAMINAR;
     }
     let p = &s.particles;
-    let eta2 = s.eta2();
     let (k, epsilon) = (p.turbulent_energy[i], p.dissipation[i]);
     let nu = laminar_nu(s, i);
-    let nu_t = m.eddy_viscosity(k, epsilon);
-    let (mut diffusion_k, mut diffusion_e) = (0.0, 0.0);
     // Σ V_w ∇_i W over log-law wall particles, and the nearest log-law wall: (y, normal, body).
     let mut wall_gradient = Vector::<D>::zero();
     let mut nearest: Option<(f64, Vector<D>, u16)> = None;
     for q in pairs.range(i) {
         let j = pairs.neighbour[q] as usize;
+        if p.kind[j] == Kind::Fluid || walls::condition_for(s, i, j) != WallCondition::LogLaw {
+            continue;
+        }
         let r = pairs.rij[q];
-        if p.kind[j] == Kind::Fluid {
-            if !is_turbulent(s, j) {
-                continue;
-            }
-            let r2 = r.norm_squared();
-            let shape = -pairs.f[q] * r2 / (r2 + eta2) * p.volume[j];
-            let nu_sum = nu + laminar_nu(s, j);
-            let nu_t_sum = nu_t + m.eddy_viscosity(p.turbulent_energy[j], p.dissipation[j]);
-            diffusion_k += (nu_sum + nu_t_sum / m.sigma_k) * shape * (p.turbulent_energy[j] - k);
-            diffusion_e +=
-                (nu_sum + nu_t_sum / m.sigma_epsilon) * shape * (p.dissipation[j] - epsilon);
-        } else if walls::condition_for(s, i, j) == WallCondition::LogLaw {
-            wall_gradient += r * (pairs.f[q] * p.volume[j]);
-            if p.kind[j] == Kind::Wall {
-                let n = p.wall_normal[j];
-                let y = (r + (p.position[j] - p.wall_point[j])).dot(&n);
-                if nearest.is_none_or(|(best, _, _)| y < best) {
-                    nearest = Some((y, n, p.wall_body[j]));
-                }
+        wall_gradient += r * (pairs.f[q] * p.volume[j]);
+        if p.kind[j] == Kind::Wall {
+            let n = p.wall_normal[j];
+            let y = (r + (p.position[j] - p.wall_point[j])).dot(&n);
+            if nearest.is_none_or(|(best, _, _)| y < best) {
+                nearest = Some((y, n, p.wall_body[j]));
             }
         }
     }
-    let mut production = m.production(k, epsilon, p.strain_rate[i]);
-    let (mut shear, mut y_plus, mut first_layer) = (Vector::zero(), 0.0, None);
+    let mut out = Sources {
+        production: m.production(k, epsilon, p.strain_rate[i]),
+        eddy_viscosity: m.eddy_viscosity(k, epsilon),
+        ..Sources::LAMINAR
+    };
     if let Some((y, n, body)) = nearest {
         let y = y.max(1e-3 * s.settings.dx);
         let relative = p.velocity[i] - s.wall_velocity(body);
@@ -212,72 +188,139 @@ fn next_of<const D: usize>(
         let speed = along.norm();
         let u_tau = m.friction_velocity(speed, y, nu);
         if speed > 0.0 {
-            shear = along * (-2.0 * wall_gradient.norm() * u_tau * u_tau / speed);
+            out.shear = along * (-2.0 * wall_gradient.norm() * u_tau * u_tau / speed);
         }
-        y_plus = u_tau * y / nu;
+        out.y_plus = u_tau * y / nu;
         if y < s.settings.dx {
-            production = u_tau.powi(3) / (m.kappa * y);
-            first_layer = Some(y);
+            out.production = u_tau.powi(3) / (m.kappa * y);
+            out.first_layer = Some(y);
         }
     }
-    let (k_new, mut e_new) = m.advance(k, epsilon, production, (diffusion_k, diffusion_e), dt);
-    if let Some(y) = first_layer {
-        e_new = m.wall_dissipation(k_new, y).max(m.epsilon_min);
-    }
-    Next {
-        k: k_new,
-        epsilon: e_new,
-        eddy_viscosity: nu_t,
-        shear,
-        y_plus,
-    }
+    out
+}
+
+/// Scratch of the k and ε solves, kept between steps.
+#[derive(Debug, Default)]
+pub struct Solve {
+    matrix: CsrMatrix,
+    rhs: Vec<f64>,
+    x: Vec<f64>,
+    solver: BiCgStab,
+}
+
+/// Which equation a solve is for.
+#[derive(Clone, Copy, PartialEq)]
+enum Field {
+    Energy,
+    Dissipation,
 }
 
 /// Advances k and ε over the step, adds ρ̃ν_T (from the step-n values) to µ̃, and writes the
 /// wall-shear acceleration of every particle into `wall_shear` (left empty without turbulence).
-/// Call after `phases::smooth`, on the laminar µ̃ and the current |D|.
+/// Call after `phases::smooth`, on the laminar µ̃ and the current |D|. Diffusion is backward
+/// Euler (with the sinks): (1 + Δt s_i) φ_i' − Δt Σ_j c_ij (φ_j' − φ_i') = φ_i + Δt q_i, an
+/// M-matrix, so φ' stays positive and an impact's eddy viscosity does not bound Δt. Returns the
+/// BiCGSTAB iterations of both solves.
 pub fn update<const D: usize>(
     s: &mut State<D>,
     pairs: &PairList<D>,
     dt: f64,
     wall_shear: &mut Vec<Vector<D>>,
-) {
+    w: &mut Solve,
+) -> Result<usize, SolveError> {
     wall_shear.clear();
-    let Some(model) = s.settings.turbulence else {
-        return;
+    let Some(m) = s.settings.turbulence else {
+        return Ok(0);
     };
     let state = &*s;
-    let next: Vec<Next<D>> = (0..state.particles.len())
+    let sources: Vec<Sources<D>> = (0..state.particles.len())
         .into_par_iter()
         .with_min_len(256)
-        .map(|i| next_of(state, &model, pairs, i, dt))
+        .map(|i| sources_of(state, &m, pairs, i))
         .collect();
-    let p = &mut s.particles;
-    wall_shear.extend(next.iter().map(|n| n.shear));
-    for (i, n) in next.iter().enumerate() {
-        if p.kind[i] != Kind::Fluid {
-            continue;
+    let mut iterations = 0;
+    let mut k_new: Vec<f64> = Vec::new();
+    let mut e_new: Vec<f64> = Vec::new();
+    for field in [Field::Energy, Field::Dissipation] {
+        let p = &state.particles;
+        let eta2 = state.eta2();
+        let (sigma, floor, values) = match field {
+            Field::Energy => (m.sigma_k, m.k_min, &p.turbulent_energy),
+            Field::Dissipation => (m.sigma_epsilon, m.epsilon_min, &p.dissipation),
+        };
+        let (sources, k_solved) = (&sources, &k_new);
+        w.matrix.assemble(p.len(), &mut w.rhs, |i, entries| {
+            let src = &sources[i];
+            if !is_turbulent(state, i) {
+                entries.push((i as u32, 1.0));
+                return 0.0;
+            }
+            if let (Field::Dissipation, Some(y)) = (field, src.first_layer) {
+                entries.push((i as u32, 1.0));
+                return m.wall_dissipation(k_solved[i], y);
+            }
+            let rate = p.dissipation[i] / p.turbulent_energy[i];
+            let (sink, source) = match field {
+                Field::Energy => (rate, src.production),
+                Field::Dissipation => (m.c_epsilon2 * rate, m.c_epsilon1 * rate * src.production),
+            };
+            let mut diagonal = 1.0 + dt * sink;
+            let nu = laminar_nu(state, i);
+            for q in pairs.range(i) {
+                let j = pairs.neighbour[q] as usize;
+                if !is_turbulent(state, j) {
+                    continue;
+                }
+                let r2 = pairs.rij[q].norm_squared();
+                let shape = -pairs.f[q] * r2 / (r2 + eta2) * p.volume[j];
+                let gamma = nu
+                    + laminar_nu(state, j)
+                    + (src.eddy_viscosity + sources[j].eddy_viscosity) / sigma;
+                let c = dt * gamma * shape;
+                diagonal += c;
+                entries.push((j as u32, -c));
+            }
+            entries.push((i as u32, diagonal));
+            values[i] + dt * source
+        });
+        w.x.clear();
+        w.x.extend_from_slice(values);
+        let report = w.solver.solve(
+            &w.matrix,
+            &w.rhs,
+            &mut w.x,
+            state.settings.viscous_tolerance,
+            state.settings.viscous_max_iterations,
+        )?;
+        iterations += report.iterations;
+        let solved: Vec<f64> =
+            w.x.iter()
+                .enumerate()
+                .map(|(i, &v)| {
+                    if is_turbulent(state, i) {
+                        v.max(floor)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+        match field {
+            Field::Energy => k_new = solved,
+            Field::Dissipation => e_new = solved,
         }
-        p.turbulent_energy[i] = n.k;
-        p.dissipation[i] = n.epsilon;
-        p.eddy_viscosity[i] = n.eddy_viscosity;
-        p.wall_y_plus[i] = n.y_plus;
-        p.viscosity[i] += p.smoothed_density[i] * n.eddy_viscosity;
     }
-}
-
-/// Largest diffusivity ν + ν_T/σ of the k and ε equations (0 without turbulence), for the
-/// explicit-diffusion limit of the time step.
-pub fn max_diffusivity<const D: usize>(s: &State<D>) -> f64 {
-    let Some(m) = s.settings.turbulence else {
-        return 0.0;
-    };
-    let sigma = m.sigma_k.min(m.sigma_epsilon);
-    let p = &s.particles;
-    (0..p.len())
-        .filter(|&i| is_turbulent(s, i))
-        .map(|i| laminar_nu(s, i) + p.eddy_viscosity[i] / sigma)
-        .fold(0.0, f64::max)
+    let p = &mut s.particles;
+    p.turbulent_energy = k_new;
+    p.dissipation = e_new;
+    wall_shear.extend(sources.iter().map(|n| n.shear));
+    for (i, src) in sources.iter().enumerate() {
+        if p.kind[i] == Kind::Fluid {
+            p.eddy_viscosity[i] = src.eddy_viscosity;
+            p.wall_y_plus[i] = src.y_plus;
+            p.viscosity[i] += p.smoothed_density[i] * src.eddy_viscosity;
+        }
+    }
+    Ok(iterations)
 }
 
 /// Taylor-corrects k and ε after shifting by `shifts` (φ ← φ + δr·∇φ), with gradients over
@@ -344,27 +387,6 @@ mod tests {
         let got = m.friction_velocity(u_tau * u_tau * y / nu, y, nu);
         assert!((got - u_tau).abs() < 1e-12);
         assert_eq!(m.friction_velocity(0.0, y, nu), 0.0);
-    }
-
-    #[test]
-    fn decaying_turbulence_follows_the_exact_solution() {
-        // No production or diffusion: dk/dt = −ε, dε/dt = −C_ε2 ε²/k, so
-        // k(t) = k0 (1 + (C_ε2 − 1) ε0 t/k0)^(−1/(C_ε2 − 1)).
-        let m = KEpsilon::default();
-        let (k0, e0) = (1.0, 0.5);
-        let (mut k, mut e) = (k0, e0);
-        let dt = 1e-4;
-        let steps = 50_000;
-        for _ in 0..steps {
-            (k, e) = m.advance(k, e, 0.0, (0.0, 0.0), dt);
-        }
-        let t = dt * steps as f64;
-        let c = m.c_epsilon2 - 1.0;
-        let exact = k0 * (1.0 + c * e0 * t / k0).powf(-1.0 / c);
-        assert!((k - exact).abs() < 1e-3 * exact, "k {k} vs {exact}");
-        // Positivity at a step far beyond the explicit limit.
-        let (k, e) = m.advance(1.0, 100.0, 0.0, (0.0, 0.0), 10.0);
-        assert!(k > 0.0 && e > 0.0);
     }
 
     #[test]
