@@ -33,6 +33,7 @@
 
 pub mod bench;
 pub mod case;
+pub mod checkpoint;
 pub mod kernel;
 pub mod linalg;
 pub mod neighbours;

@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 use isph::case;
 use isph::run::{RunOptions, run};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
 #[command(
@@ -35,6 +35,10 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Continue the run of this checkpoint (OUT/checkpoint.bin) in its folder; the case
+        /// and --set values must be those of the run (only time.end may change).
+        #[arg(long, value_name = "CHECKPOINT")]
+        restart: Option<PathBuf>,
     },
     /// Check a case file and print what it would build, without running it.
     Check {
@@ -99,12 +103,32 @@ fn real_main() -> Result<()> {
             sets,
             force,
             quiet,
+            restart,
         } => {
             let c = case::load(&case, &sets)?;
             let (state, report) = case::build(&c)
                 .map_err(anyhow::Error::msg)
                 .with_context(|| format!("building {}", case.display()))?;
-            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&c.name));
+            let out = match (&restart, out) {
+                (None, out) => out.unwrap_or_else(|| PathBuf::from("runs").join(&c.name)),
+                (Some(checkpoint), out) => {
+                    let folder = checkpoint
+                        .parent()
+                        .map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p })
+                        .unwrap_or(Path::new("."))
+                        .to_path_buf();
+                    if let Some(o) = out
+                        && o.canonicalize().ok() != folder.canonicalize().ok()
+                    {
+                        bail!(
+                            "--restart continues in the folder of its checkpoint ({}); --out {} is another",
+                            folder.display(),
+                            o.display()
+                        );
+                    }
+                    folder
+                }
+            };
             eprintln!(
                 "isph: {} — {} fluid, {} wall, {} dummy particles; t_end = {} s; output in {}",
                 c.name,
@@ -118,6 +142,7 @@ fn real_main() -> Result<()> {
                 out: out.clone(),
                 force,
                 progress: !quiet && std::io::stderr().is_terminal(),
+                restart,
             };
             let result = run(&c, state, report, &opts);
             // A failed run still gets its report, from the probes it did write.

@@ -3,18 +3,19 @@
 //! are appended whole.
 
 use crate::case::{BuildReport, Case};
+use crate::checkpoint::{self, Checkpoint, CheckpointError};
 use crate::neighbours::PairList;
 use crate::output::{CsvWriter, Field, FieldData, PvdWriter, write_atomic, write_particles};
 use crate::particles::Kind;
 use crate::physics::pressure::mean_interior_volume_fraction;
 use crate::physics::saturation;
 use crate::physics::timestep::Limit;
-use crate::probes::Probes;
+use crate::probes::{ProbeProgress, Probes};
 use crate::simulation::Simulation;
 use crate::state::State;
 use crate::step::StepError;
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -26,6 +27,8 @@ pub struct RunOptions {
     pub force: bool,
     /// Show a progress bar (only drawn on a terminal).
     pub progress: bool,
+    /// Continue from this checkpoint, in the output folder that holds it.
+    pub restart: Option<PathBuf>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -41,6 +44,8 @@ pub enum RunError {
     },
     #[error("{0}")]
     Setup(String),
+    #[error("{0}")]
+    Checkpoint(#[from] CheckpointError),
     #[error("the run stopped: {cause} (last good frame and summary are in {out})")]
     Step { cause: StepError, out: PathBuf },
     #[error(
@@ -68,15 +73,16 @@ fn catch_stop_signals() {
 }
 
 /// Per-limit counts of the time-step constraint that set Δt.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct TimeStepHistory {
+    /// f64::MAX until the first step (JSON has no infinity).
     pub min_s: f64,
     pub max_s: f64,
     pub mean_s: f64,
-    pub limited_by: BTreeMap<&'static str, u64>,
+    pub limited_by: BTreeMap<String, u64>,
 }
 
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Summary {
     pub case: String,
     pub finished: bool,
@@ -104,6 +110,9 @@ pub struct Summary {
     /// interior fluid particles (compression shows here; Σ V_i itself is constant).
     pub volume_error: f64,
     pub frames: usize,
+    /// Times the run was continued from a checkpoint.
+    #[serde(default)]
+    pub restarts: usize,
 }
 
 /// Total fluid mass, and the mean kernel volume fraction of interior fluid particles.
@@ -161,93 +170,257 @@ impl Frames {
         self.count += 1;
         Ok(())
     }
+
+    /// Reopens the frames of a checkpoint: its collection, with the frame files written after
+    /// it removed.
+    fn resume(out: &Path, entries: Vec<(f64, String)>) -> std::io::Result<Self> {
+        let dir = out.join("particles");
+        let count = entries.len();
+        for entry in std::fs::read_dir(&dir)? {
+            let path = entry?.path();
+            let index = path
+                .file_stem()
+                .and_then(|n| n.to_str())
+                .and_then(|n| n.rsplit_once('_'))
+                .and_then(|(_, i)| i.parse::<usize>().ok());
+            if index.is_some_and(|i| i >= count) {
+                std::fs::remove_file(&path)?;
+            }
+        }
+        let pvd = PvdWriter::with_entries(out.join("particles.pvd"), entries);
+        pvd.write()?;
+        Ok(Self { pvd, dir, count })
+    }
 }
 
-/// Runs a built case to its end time, writing everything under `opts.out`.
+/// Running totals of a run, turned into the summary's figures.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+struct Totals {
+    iterations: usize,
+    ppe_seconds: f64,
+    neighbour_seconds: f64,
+    step_seconds: f64,
+    /// Wall-clock seconds of the sessions before the last restart.
+    earlier_wall_seconds: f64,
+    mass0: f64,
+    volume0: f64,
+    limits: BTreeMap<String, u64>,
+}
+
+impl Totals {
+    fn fill(
+        &self,
+        summary: &mut Summary,
+        s: &State<2>,
+        pairs: &PairList<2>,
+        frames: usize,
+        started: Instant,
+    ) {
+        let steps = summary.steps.max(1) as f64;
+        let share = |seconds: f64| {
+            if self.step_seconds > 0.0 {
+                seconds / self.step_seconds
+            } else {
+                0.0
+            }
+        };
+        summary.simulated_time_s = s.time;
+        summary.wall_time_s = self.earlier_wall_seconds + started.elapsed().as_secs_f64();
+        summary.time_per_step_s = self.step_seconds / steps;
+        summary.particle_steps_per_s = share(s.particles.len() as f64 * steps);
+        summary.ppe_iterations_mean = self.iterations as f64 / steps;
+        summary.ppe_time_fraction = share(self.ppe_seconds);
+        summary.neighbour_time_fraction = share(self.neighbour_seconds);
+        summary.time_step.mean_s = s.time / steps;
+        summary.time_step.limited_by = self.limits.clone();
+        let (mass, volume) = fluid_totals(s, pairs);
+        summary.mass_error = (mass - self.mass0) / self.mass0;
+        summary.escaped_particles = s.escaped;
+        summary.volume_error = (volume - self.volume0) / self.volume0;
+        summary.frames = frames;
+    }
+}
+
+/// The run loop's bookkeeping, carried (as JSON) by a checkpoint.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Progress {
+    summary: Summary,
+    totals: Totals,
+    next_frame: f64,
+    next_probe: f64,
+    next_checkpoint: f64,
+    frames: Vec<(f64, String)>,
+    step_rows: u64,
+    probes: Vec<ProbeProgress>,
+}
+
+const STEP_COLUMNS: [&str; 6] = [
+    "time_s",
+    "dt_s",
+    "dt_limit",
+    "ppe_iterations",
+    "ppe_residual",
+    "max_shift_dx",
+];
+
+/// Writes `OUT/checkpoint.bin` for the state at the end of the current step.
+fn save_checkpoint(out: &Path, case: &Case, s: &State<2>, progress: &Progress) -> std::io::Result<()> {
+    let c = Checkpoint {
+        fingerprint: checkpoint::fingerprint(case),
+        time: s.time,
+        step: s.step,
+        wall_clock: s.wall_clock,
+        escaped: s.escaped,
+        particles: s.particles.clone(),
+        progress: serde_json::to_string(progress).map_err(std::io::Error::other)?,
+    };
+    write_atomic(&out.join("checkpoint.bin"), &c.encode())
+}
+
+/// Runs a built case to its end time, writing everything under `opts.out`; with
+/// `opts.restart`, continues the run of that checkpoint instead of starting at t = 0.
 pub fn run(
     case: &Case,
     state: State<2>,
     report: BuildReport,
     opts: &RunOptions,
 ) -> Result<Summary, RunError> {
-    prepare_output(opts)?;
     let out = opts.out.clone();
     let io = |cause| RunError::Io {
         path: out.clone(),
         cause,
     };
+    let resumed = match &opts.restart {
+        Some(path) => {
+            let c = Checkpoint::<2>::load(path, case)?;
+            let progress: Progress = serde_json::from_str(&c.progress).map_err(|e| {
+                RunError::Setup(format!("{}: unreadable run progress: {e}", path.display()))
+            })?;
+            Some((c, progress))
+        }
+        None => {
+            prepare_output(opts)?;
+            None
+        }
+    };
     let resolved =
         serde_json::to_string_pretty(case).map_err(|e| RunError::Setup(e.to_string()))?;
     write_atomic(&out.join("case.json"), resolved.as_bytes()).map_err(io)?;
 
-    let mut summary = Summary {
-        case: case.name.clone(),
-        particles: report,
-        end_time_s: case.time.end,
-        time_step: TimeStepHistory {
-            min_s: f64::INFINITY,
-            ..Default::default()
-        },
-        ..Default::default()
+    let mut state = state;
+    let (mut summary, mut totals, progress) = match resumed {
+        Some((c, progress)) => {
+            state.particles = c.particles;
+            state.time = c.time;
+            state.step = c.step;
+            state.wall_clock = c.wall_clock;
+            state.escaped = c.escaped;
+            let mut summary = progress.summary.clone();
+            summary.restarts += 1;
+            let mut totals = progress.totals.clone();
+            totals.earlier_wall_seconds = summary.wall_time_s;
+            (summary, totals, Some(progress))
+        }
+        None => (
+            Summary {
+                case: case.name.clone(),
+                particles: report,
+                time_step: TimeStepHistory {
+                    min_s: f64::MAX,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            Totals {
+                limits: Limit::ALL.iter().map(|l| (l.name().to_string(), 0)).collect(),
+                ..Default::default()
+            },
+            None,
+        ),
     };
+    summary.end_time_s = case.time.end;
+    summary.finished = false;
+    summary.error = None;
     write_summary(&out, &summary).map_err(io)?;
 
-    let mut sim = Simulation::new(state).map_err(RunError::Setup)?;
+    let mut sim = if progress.is_some() {
+        Simulation::resume(state)
+    } else {
+        Simulation::new(state)
+    }
+    .map_err(RunError::Setup)?;
     let mut probes = Probes::create(
         &case.probe,
         &sim.state,
         &out.join("probes"),
         case.output.froude_scale,
+        progress.as_ref().map(|p| p.probes.as_slice()),
     )
     .map_err(io)?;
-    let mut step_log = CsvWriter::create(
-        &out.join("steps.csv"),
-        &[
-            "time_s",
-            "dt_s",
-            "dt_limit",
-            "ppe_iterations",
-            "ppe_residual",
-            "max_shift_dx",
-        ],
-    )
-    .map_err(io)?;
-    let mut frames = Frames {
-        pvd: PvdWriter::new(out.join("particles.pvd")),
-        dir: out.join("particles"),
-        count: 0,
-    };
-    if case.output.frames {
-        frames.write(&sim.state, "frame").map_err(io)?;
+    let steps_path = out.join("steps.csv");
+    let mut step_log = match &progress {
+        Some(p) => CsvWriter::resume(&steps_path, &STEP_COLUMNS, p.step_rows),
+        None => CsvWriter::create(&steps_path, &STEP_COLUMNS),
     }
-    probes.sample(&sim.state).map_err(io)?;
-    probes.sample_profiles(&sim.state).map_err(io)?;
-
-    let (mass0, volume0) = fluid_totals(&sim.state, &sim.ws.neighbours.pairs);
-    let mut tally = Tally {
-        started: Instant::now(),
-        iterations: 0,
-        ppe_seconds: 0.0,
-        neighbour_seconds: 0.0,
-        step_seconds: 0.0,
-        mass0,
-        volume0,
-        limits: Limit::ALL.iter().map(|l| (l.name(), 0)).collect(),
+    .map_err(io)?;
+    let mut frames = match &progress {
+        Some(p) => Frames::resume(&out, p.frames.clone()).map_err(io)?,
+        None => Frames {
+            pvd: PvdWriter::new(out.join("particles.pvd")),
+            dir: out.join("particles"),
+            count: 0,
+        },
     };
-    let progress = if opts.progress {
+    let checkpoint_interval = if case.output.checkpoint_interval > 0.0 {
+        case.output.checkpoint_interval
+    } else {
+        case.output.interval
+    };
+    let (mut next_frame, mut next_probe, mut next_checkpoint) = match &progress {
+        Some(p) => (p.next_frame, p.next_probe, p.next_checkpoint),
+        None => {
+            if case.output.frames {
+                frames.write(&sim.state, "frame").map_err(io)?;
+            }
+            probes.sample(&sim.state).map_err(io)?;
+            probes.sample_profiles(&sim.state).map_err(io)?;
+            (totals.mass0, totals.volume0) = fluid_totals(&sim.state, &sim.ws.neighbours.pairs);
+            (
+                case.output.interval,
+                case.output.probe_interval,
+                checkpoint_interval,
+            )
+        }
+    };
+    let started = Instant::now();
+    let progress_bar = if opts.progress {
         ProgressBar::new(1000)
     } else {
         ProgressBar::hidden()
     };
-    progress.set_style(
+    progress_bar.set_style(
         ProgressStyle::with_template(
             "{bar:30} {percent:>3}% t={msg} [{elapsed_precise}<{eta_precise}]",
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let mut next_frame = case.output.interval;
-    let mut next_probe = case.output.probe_interval;
     let end = case.time.end;
+    // Everything a checkpoint needs beside the state, as it stands after the current step.
+    let bookkeeping = |summary: &Summary,
+                       totals: &Totals,
+                       frames: &Frames,
+                       step_log: &CsvWriter,
+                       probes: &Probes,
+                       next: (f64, f64, f64)| Progress {
+        summary: summary.clone(),
+        totals: totals.clone(),
+        next_frame: next.0,
+        next_probe: next.1,
+        next_checkpoint: next.2,
+        frames: frames.pvd.entries().to_vec(),
+        step_rows: step_log.rows(),
+        probes: probes.progress(),
+    };
 
     catch_stop_signals();
     let mut interrupted = false;
@@ -275,16 +448,19 @@ pub fn run(
                 stats.max_shift_dx,
             ])
             .map_err(io)?;
-        tally.iterations += stats.ppe.iterations;
+        totals.iterations += stats.ppe.iterations;
         summary.ppe_iterations_max = summary.ppe_iterations_max.max(stats.ppe.iterations);
         summary.ppe_residual_max = summary.ppe_residual_max.max(stats.ppe.relative_residual);
-        tally.ppe_seconds += stats.seconds.pressure;
-        tally.neighbour_seconds += stats.seconds.neighbours;
-        tally.step_seconds += stats.seconds.total;
+        totals.ppe_seconds += stats.seconds.pressure;
+        totals.neighbour_seconds += stats.seconds.neighbours;
+        totals.step_seconds += stats.seconds.total;
         let h = &mut summary.time_step;
         h.min_s = h.min_s.min(stats.dt);
         h.max_s = h.max_s.max(stats.dt);
-        *tally.limits.entry(stats.limit.name()).or_default() += 1;
+        *totals
+            .limits
+            .entry(stats.limit.name().to_string())
+            .or_default() += 1;
 
         if sim.state.time >= next_probe - 1e-12 {
             probes.sample(&sim.state).map_err(io)?;
@@ -297,16 +473,38 @@ pub fn run(
             while next_frame <= sim.state.time {
                 next_frame += case.output.interval;
             }
-            tally.fill(
+            totals.fill(
                 &mut summary,
                 &sim.state,
                 &sim.ws.neighbours.pairs,
                 frames.count,
+                started,
             );
             write_summary(&out, &summary).map_err(io)?;
         }
-        progress.set_position((1000.0 * sim.state.time / end) as u64);
-        progress.set_message(format!(
+        if sim.state.time >= next_checkpoint - 1e-12 {
+            while next_checkpoint <= sim.state.time + 1e-12 {
+                next_checkpoint += checkpoint_interval;
+            }
+            totals.fill(
+                &mut summary,
+                &sim.state,
+                &sim.ws.neighbours.pairs,
+                frames.count,
+                started,
+            );
+            let p = bookkeeping(
+                &summary,
+                &totals,
+                &frames,
+                &step_log,
+                &probes,
+                (next_frame, next_probe, next_checkpoint),
+            );
+            save_checkpoint(&out, case, &sim.state, &p).map_err(io)?;
+        }
+        progress_bar.set_position((1000.0 * sim.state.time / end) as u64);
+        progress_bar.set_message(format!(
             "{:.4} s  step {}  dt {:.2e} ({})  PPE {} it",
             sim.state.time,
             sim.state.step,
@@ -315,15 +513,21 @@ pub fn run(
             stats.ppe.iterations
         ));
     };
-    progress.finish_and_clear();
-    tally.fill(
+    progress_bar.finish_and_clear();
+    totals.fill(
         &mut summary,
         &sim.state,
         &sim.ws.neighbours.pairs,
         frames.count,
+        started,
     );
+    let next = (next_frame, next_probe, next_checkpoint);
     match result {
         Ok(()) if interrupted => {
+            // The checkpoint first: a restart drops the extra frame of the interruption, so
+            // its frames are those of an uninterrupted run.
+            let p = bookkeeping(&summary, &totals, &frames, &step_log, &probes, next);
+            save_checkpoint(&out, case, &sim.state, &p).map_err(io)?;
             if case.output.frames {
                 frames.write(&sim.state, "frame").map_err(io)?;
             }
@@ -336,12 +540,15 @@ pub fn run(
             })
         }
         Ok(()) => {
+            let p = bookkeeping(&summary, &totals, &frames, &step_log, &probes, next);
+            save_checkpoint(&out, case, &sim.state, &p).map_err(io)?;
             summary.finished = true;
             write_summary(&out, &summary).map_err(io)?;
             Ok(summary)
         }
         Err(cause) => {
-            // Keep the failing sim.state for inspection next to the last good frame.
+            // Keep the failing sim.state for inspection next to the last good frame; the last
+            // checkpoint stays that of a good state.
             let _ = frames.write(&sim.state, "failed");
             summary.error = Some(cause.to_string());
             write_summary(&out, &summary).map_err(io)?;
@@ -350,48 +557,9 @@ pub fn run(
     }
 }
 
-/// Running totals of a run, turned into the summary's figures.
-struct Tally {
-    started: Instant,
-    iterations: usize,
-    ppe_seconds: f64,
-    neighbour_seconds: f64,
-    step_seconds: f64,
-    mass0: f64,
-    volume0: f64,
-    limits: BTreeMap<&'static str, u64>,
-}
-
-impl Tally {
-    fn fill(&self, summary: &mut Summary, s: &State<2>, pairs: &PairList<2>, frames: usize) {
-        let steps = summary.steps.max(1) as f64;
-        let share = |seconds: f64| {
-            if self.step_seconds > 0.0 {
-                seconds / self.step_seconds
-            } else {
-                0.0
-            }
-        };
-        summary.simulated_time_s = s.time;
-        summary.wall_time_s = self.started.elapsed().as_secs_f64();
-        summary.time_per_step_s = self.step_seconds / steps;
-        summary.particle_steps_per_s = share(s.particles.len() as f64 * steps);
-        summary.ppe_iterations_mean = self.iterations as f64 / steps;
-        summary.ppe_time_fraction = share(self.ppe_seconds);
-        summary.neighbour_time_fraction = share(self.neighbour_seconds);
-        summary.time_step.mean_s = s.time / steps;
-        summary.time_step.limited_by = self.limits.clone();
-        let (mass, volume) = fluid_totals(s, pairs);
-        summary.mass_error = (mass - self.mass0) / self.mass0;
-        summary.escaped_particles = s.escaped;
-        summary.volume_error = (volume - self.volume0) / self.volume0;
-        summary.frames = frames;
-    }
-}
-
 fn write_summary(out: &Path, summary: &Summary) -> std::io::Result<()> {
     let mut s = summary.clone();
-    if !s.time_step.min_s.is_finite() {
+    if s.time_step.min_s == f64::MAX {
         s.time_step.min_s = 0.0;
     }
     let text = serde_json::to_string_pretty(&s).map_err(std::io::Error::other)?;

@@ -21,6 +21,13 @@ impl<const D: usize> Simulation<D> {
         Ok(Self { state, ws })
     }
 
+    /// Continues a state as it is (a restart): no reordering, so the particle order, and with
+    /// it every sum, is that of the run that wrote the checkpoint.
+    pub fn resume(state: State<D>) -> Result<Self, String> {
+        let ws = Workspace::new(&state)?;
+        Ok(Self { state, ws })
+    }
+
     /// One step of at most `max_dt`.
     pub fn step(&mut self, max_dt: f64) -> Result<StepStats, StepError> {
         // Run the whole step on a pool thread: the step's many parallel loops then start as local

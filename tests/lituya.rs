@@ -91,6 +91,7 @@ fn lituya_gravity_runs_through_the_impact_into_a_report() {
         out: out.clone(),
         force: true,
         progress: false,
+        restart: None,
     };
     let summary = run(&c, state, built, &opts).unwrap();
     assert!(summary.finished);

@@ -12,7 +12,7 @@ use crate::vector::Vector;
 use std::collections::{HashMap, HashSet};
 
 /// What building did beyond the state itself (for `isph check`).
-#[derive(Clone, Debug, Default, serde::Serialize)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct BuildReport {
     pub fluid: usize,
     pub wall: usize,

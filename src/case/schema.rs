@@ -526,6 +526,9 @@ pub struct OutputSettings {
     /// similarity (1: as computed).
     #[serde(default = "defaults::one")]
     pub froude_scale: f64,
+    /// Simulated seconds between checkpoints (0: with every frame interval).
+    #[serde(default)]
+    pub checkpoint_interval: f64,
 }
 
 impl Default for OutputSettings {
@@ -535,6 +538,7 @@ impl Default for OutputSettings {
             probe_interval: defaults::probe_interval(),
             frames: true,
             froude_scale: 1.0,
+            checkpoint_interval: 0.0,
         }
     }
 }

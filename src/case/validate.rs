@@ -58,6 +58,12 @@ pub fn check(c: &Case) -> Vec<String> {
             c.free_surface.ramp
         ));
     }
+    if !(c.output.checkpoint_interval >= 0.0) {
+        p.push(format!(
+            "output.checkpoint_interval = {}: must be ≥ 0 (0: with every frame interval)",
+            c.output.checkpoint_interval
+        ));
+    }
     if c.output.probe_interval < 0.0 {
         p.push(format!(
             "output.probe_interval = {}: must be ≥ 0",

@@ -1,7 +1,7 @@
 //! Probe and table output as CSV. Values use Rust's `{}` for f64, which round-trips exactly.
 
 use std::fmt::Write as _;
-use std::fs::File;
+use std::fs::{File, OpenOptions};
 use std::io::{self, Write};
 use std::path::Path;
 
@@ -14,6 +14,7 @@ pub struct CsvWriter {
     file: File,
     columns: usize,
     line: String,
+    rows: u64,
 }
 
 impl CsvWriter {
@@ -28,7 +29,50 @@ impl CsvWriter {
             file,
             columns: header.len(),
             line,
+            rows: 0,
         })
+    }
+
+    /// Reopens `path` written by `create` with the same header, keeping its first `rows` data
+    /// rows (a restart drops what was written after its checkpoint), and appends from there.
+    pub fn resume(path: &Path, header: &[&str], rows: u64) -> io::Result<Self> {
+        let text = std::fs::read_to_string(path)?;
+        let mut head = String::new();
+        header_line(&mut head, header);
+        let damaged = |what: String| io::Error::new(io::ErrorKind::InvalidData, what);
+        if !text.starts_with(&head) {
+            return Err(damaged(format!(
+                "{} does not start with the header {}",
+                path.display(),
+                head.trim_end()
+            )));
+        }
+        let body = &text[head.len()..];
+        let mut end = 0;
+        for n in 0..rows {
+            match body[end..].find('\n') {
+                Some(k) => end += k + 1,
+                None => {
+                    return Err(damaged(format!(
+                        "{} has {n} complete rows; the checkpoint expects {rows}",
+                        path.display()
+                    )));
+                }
+            }
+        }
+        write_atomic(path, format!("{head}{}", &body[..end]).as_bytes())?;
+        let file = OpenOptions::new().append(true).open(path)?;
+        Ok(Self {
+            file,
+            columns: header.len(),
+            line: String::new(),
+            rows,
+        })
+    }
+
+    /// Data rows written so far (including those kept by `resume`).
+    pub fn rows(&self) -> u64 {
+        self.rows
     }
 
     /// Appends one row; its length must match the header.
@@ -38,7 +82,9 @@ impl CsvWriter {
         value_line(&mut self.line, values);
         // One write call per row, unbuffered, so rows are never split across flushes.
         self.file.write_all(self.line.as_bytes())?;
-        self.file.flush()
+        self.file.flush()?;
+        self.rows += 1;
+        Ok(())
     }
 }
 

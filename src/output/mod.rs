@@ -9,5 +9,5 @@ pub mod vtu_read;
 
 pub use atomic::write_atomic;
 pub use csv::{CsvWriter, write_table};
-pub use pvd::PvdWriter;
+pub use pvd::{PvdWriter, read_pvd};
 pub use vtu::{Field, FieldData, encode_vtu, write_particles, write_vtu};

@@ -24,6 +24,14 @@ impl PvdWriter {
         }
     }
 
+    /// A collection that already holds `entries` (a resumed run's frames).
+    pub fn with_entries(path: impl Into<PathBuf>, entries: Vec<(f64, String)>) -> Self {
+        Self {
+            path: path.into(),
+            entries,
+        }
+    }
+
     /// Appends a frame; `file` is relative to the .pvd's directory, with `/` separators.
     pub fn add(&mut self, time: f64, file: impl Into<String>) -> io::Result<()> {
         self.entries.push((time, file.into()));

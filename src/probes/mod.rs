@@ -108,16 +108,32 @@ pub struct Probes {
     running: Vec<Running>,
 }
 
+/// Where a probe stands, for a checkpoint: rows written, and for a profile the next of its
+/// times to write.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct ProbeProgress {
+    pub rows: u64,
+    pub next: usize,
+}
+
 use Dim::{Length as L, Pressure as P, Speed as U, Time as T};
 
 impl Probes {
-    /// Opens one CSV per probe; `froude_scale` is the model-to-prototype length ratio λ.
+    /// Opens one CSV per probe; `froude_scale` is the model-to-prototype length ratio λ. With
+    /// `resume` (one entry per probe, from a checkpoint) the files are reopened where they were.
     pub fn create(
         specs: &[ProbeSpec],
         s: &State<2>,
         dir: &Path,
         froude_scale: f64,
+        resume: Option<&[ProbeProgress]>,
     ) -> io::Result<Self> {
+        if resume.is_some_and(|r| r.len() != specs.len()) {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                "the checkpoint has another number of probes than the case",
+            ));
+        }
         std::fs::create_dir_all(dir)?;
         let phase_of = |material: &str| {
             s.materials
@@ -126,8 +142,10 @@ impl Probes {
                 .unwrap_or(0) as u16
         };
         let mut running = Vec::new();
-        for spec in specs {
+        for (n, spec) in specs.iter().enumerate() {
             let path = dir.join(format!("{}.csv", spec.name()));
+            let at = resume.map(|r| r[n]);
+            let next = at.map_or(0, |a| a.next);
             let (probe, columns): (Probe, &[(&str, Dim)]) = match spec {
                 ProbeSpec::Elevation { x, .. } => (
                     Probe::Elevation { x: *x },
@@ -195,7 +213,7 @@ impl Probes {
                         end: Vector(*end),
                         points: *points,
                         times: sorted(times),
-                        next: 0,
+                        next,
                     },
                     &[
                         ("time_s", T),
@@ -218,19 +236,36 @@ impl Probes {
                         x_end: *x_end,
                         points: *points,
                         times: sorted(times),
-                        next: 0,
+                        next,
                     },
                     &[("time_s", T), ("x_m", L), ("elevation_m", L)],
                 ),
             };
             let header: Vec<&str> = columns.iter().map(|c| c.0).collect();
+            let csv = match at {
+                Some(a) => CsvWriter::resume(&path, &header, a.rows)?,
+                None => CsvWriter::create(&path, &header)?,
+            };
             running.push(Running {
                 probe,
-                csv: CsvWriter::create(&path, &header)?,
+                csv,
                 scale: columns.iter().map(|c| c.1.factor(froude_scale)).collect(),
             });
         }
         Ok(Self { running })
+    }
+
+    pub fn progress(&self) -> Vec<ProbeProgress> {
+        self.running
+            .iter()
+            .map(|r| ProbeProgress {
+                rows: r.csv.rows(),
+                next: match &r.probe {
+                    Probe::Profile { next, .. } | Probe::SurfaceProfile { next, .. } => *next,
+                    _ => 0,
+                },
+            })
+            .collect()
     }
 
     /// Samples the time-series probes.
