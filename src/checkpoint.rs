@@ -23,17 +23,12 @@ const HEADER: usize = 8 + 4 + 8 + 4;
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
     #[error("cannot read checkpoint {path}: {cause}")]
-    Io {
-        path: String,
-        cause: std::io::Error,
-    },
+    Io { path: String, cause: std::io::Error },
     #[error("{0} is not an isph checkpoint (no ISPHCKPT header)")]
     NotACheckpoint(String),
     #[error("{path} is a checkpoint of format version {found}; this isph reads version {VERSION}")]
     Version { path: String, found: u32 },
-    #[error(
-        "{0} is damaged: its length or checksum does not match (truncated or corrupted file)"
-    )]
+    #[error("{0} is damaged: its length or checksum does not match (truncated or corrupted file)")]
     Corrupted(String),
     #[error(
         "{path} was written by a run of another case (or of this case with other settings): only time.end may differ on a restart"
@@ -404,7 +399,10 @@ mod tests {
         let bytes = sample().encode();
         // Every truncation and a flipped bit in every byte.
         for n in 0..bytes.len() {
-            assert!(Checkpoint::<2>::decode(&bytes[..n], "t").is_err(), "cut at {n}");
+            assert!(
+                Checkpoint::<2>::decode(&bytes[..n], "t").is_err(),
+                "cut at {n}"
+            );
         }
         for i in 0..bytes.len() {
             let mut b = bytes.clone();

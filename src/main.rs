@@ -114,7 +114,13 @@ fn real_main() -> Result<()> {
                 (Some(checkpoint), out) => {
                     let folder = checkpoint
                         .parent()
-                        .map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p })
+                        .map(|p| {
+                            if p.as_os_str().is_empty() {
+                                Path::new(".")
+                            } else {
+                                p
+                            }
+                        })
                         .unwrap_or(Path::new("."))
                         .to_path_buf();
                     if let Some(o) = out

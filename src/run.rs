@@ -264,7 +264,12 @@ const STEP_COLUMNS: [&str; 6] = [
 ];
 
 /// Writes `OUT/checkpoint.bin` for the state at the end of the current step.
-fn save_checkpoint(out: &Path, case: &Case, s: &State<2>, progress: &Progress) -> std::io::Result<()> {
+fn save_checkpoint(
+    out: &Path,
+    case: &Case,
+    s: &State<2>,
+    progress: &Progress,
+) -> std::io::Result<()> {
     let c = Checkpoint {
         fingerprint: checkpoint::fingerprint(case),
         time: s.time,
@@ -332,7 +337,10 @@ pub fn run(
                 ..Default::default()
             },
             Totals {
-                limits: Limit::ALL.iter().map(|l| (l.name().to_string(), 0)).collect(),
+                limits: Limit::ALL
+                    .iter()
+                    .map(|l| (l.name().to_string(), 0))
+                    .collect(),
                 ..Default::default()
             },
             None,

@@ -123,6 +123,18 @@ pub enum StepError {
         escaped: usize,
         max_percent: f64,
     },
+    #[error(
+        "step {step} at t = {time:.6} s: the kinetic energy jumped from {before:.3e} to {after:.3e} J/m in one step (more than {ENERGY_JUMP}×, and above {ENERGY_FLOOR} of the case's energy scale); fastest particle {index} (id {id}) at {speed:.3e} m/s"
+    )]
+    EnergyJump {
+        step: u64,
+        time: f64,
+        before: f64,
+        after: f64,
+        index: usize,
+        id: u32,
+        speed: f64,
+    },
     #[error("step {step} at t = {time:.6} s: non-finite {field} at particle {index} (id {id})")]
     NonFinite {
         step: u64,
@@ -131,6 +143,57 @@ pub enum StepError {
         index: usize,
         id: u32,
     },
+}
+
+/// A step that multiplies the fluid's kinetic energy by more than this is a blow-up...
+pub const ENERGY_JUMP: f64 = 100.0;
+/// ...once the energy exceeds this share of the energy scale Σm(|g|H + U_wall²) + E_k⁰ (so
+/// that the start from rest, where any growth is a large ratio, is not flagged).
+pub const ENERGY_FLOOR: f64 = 1e-3;
+
+/// Kinetic energy of the fluid with velocities `u` (per unit depth in 2D).
+fn kinetic_energy<const D: usize>(s: &State<D>, u: &[Vector<D>]) -> f64 {
+    let p = &s.particles;
+    (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .map(|i| 0.5 * p.mass(i) * u[i].norm_squared())
+        .sum()
+}
+
+/// Fails the step if the kinetic energy jumped by `ENERGY_JUMP` above the floor.
+fn check_energy<const D: usize>(s: &State<D>, before: f64) -> Result<(), StepError> {
+    let p = &s.particles;
+    let after = kinetic_energy(s, &p.velocity);
+    if after <= ENERGY_JUMP * before {
+        return Ok(());
+    }
+    let height = (0..D)
+        .map(|k| s.domain.max[k] - s.domain.min[k])
+        .fold(0.0, f64::max);
+    let wall_speed = (0..s.walls.len())
+        .map(|b| s.wall_velocity(b as u16).norm())
+        .fold(0.0, f64::max);
+    let mass: f64 = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .map(|i| p.mass(i))
+        .sum();
+    let scale = mass * (s.gravity.norm() * height + wall_speed * wall_speed) + before;
+    if after <= ENERGY_FLOOR * scale {
+        return Ok(());
+    }
+    let (index, speed) = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .map(|i| (i, p.velocity[i].norm()))
+        .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+    Err(StepError::EnergyJump {
+        step: s.step,
+        time: s.time,
+        before,
+        after,
+        index,
+        id: p.id[index],
+        speed,
+    })
 }
 
 /// Above this share of the fluid, particles leaving the domain stop the run.
@@ -337,6 +400,7 @@ pub fn step<const D: usize>(
     }
 
     check_finite(s)?;
+    check_energy(s, kinetic_energy(s, &ws.velocity_old))?;
     s.time += dt;
     s.wall_clock = s.time;
     s.step += 1;
@@ -368,6 +432,8 @@ fn check_finite<const D: usize>(s: &State<D>) -> Result<(), StepError> {
             "velocity"
         } else if !p.pressure[i].is_finite() {
             "pressure"
+        } else if !(p.turbulent_energy[i].is_finite() && p.dissipation[i].is_finite()) {
+            "k or ε"
         } else {
             continue;
         };
@@ -380,4 +446,60 @@ fn check_finite<const D: usize>(s: &State<D>) -> Result<(), StepError> {
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pool() -> State<2> {
+        let text = r#"
+            name = "pool"
+            [particles]
+            dx = 0.05
+            [time]
+            end = 1.0
+            [materials.water]
+            density = 1000.0
+            viscosity = 1.0e-3
+            [[fluid]]
+            material = "water"
+            shape = "rectangle"
+            min = [0.0, 0.0]
+            max = [0.5, 0.5]
+            [[wall]]
+            name = "tank"
+            points = [[0.0, 1.0], [0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]
+            fluid_side = "left"
+        "#;
+        crate::case::build(&crate::case::parse(text, "pool", &[]).unwrap())
+            .unwrap()
+            .0
+    }
+
+    #[test]
+    fn a_kinetic_energy_jump_is_caught_and_names_the_fastest_particle() {
+        let mut s = pool();
+        let fluid: Vec<usize> = (0..s.particles.len())
+            .filter(|&i| s.particles.kind[i] == Kind::Fluid)
+            .collect();
+        for &i in &fluid {
+            s.particles.velocity[i] = Vector([1.0, 0.0]);
+        }
+        let fast = fluid[7];
+        s.particles.velocity[fast] = Vector([30.0, 0.0]);
+        let now = kinetic_energy(&s, &s.particles.velocity);
+        // A 1000-fold jump in one step: caught.
+        match check_energy(&s, now / 1000.0) {
+            Err(StepError::EnergyJump { index, .. }) => assert_eq!(index, fast),
+            other => panic!("not caught: {other:?}"),
+        }
+        // Doubling is flow, not a blow-up.
+        assert!(check_energy(&s, now / 2.0).is_ok());
+        // Growth from rest, while the energy is still small against M g H: not flagged.
+        for &i in &fluid {
+            s.particles.velocity[i] = Vector([1e-3, 0.0]);
+        }
+        assert!(check_energy(&s, 1e-12).is_ok());
+    }
 }

@@ -143,7 +143,10 @@ fn interrupted_and_killed_runs_restart_to_the_uninterrupted_result() {
         let extra: Vec<String> = if round == 0 {
             vec![]
         } else {
-            vec!["--restart".into(), killed.join("checkpoint.bin").display().to_string()]
+            vec![
+                "--restart".into(),
+                killed.join("checkpoint.bin").display().to_string(),
+            ]
         };
         let extra: Vec<&str> = extra.iter().map(|s| s.as_str()).collect();
         let mut child = command(&killed, &extra, 2).spawn().unwrap();
@@ -218,7 +221,11 @@ fn checkpoints_of_other_cases_and_damaged_ones_are_refused() {
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap();
-    assert!(stderr(&o).contains("folder of its checkpoint"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("folder of its checkpoint"),
+        "{}",
+        stderr(&o)
+    );
     let mut extra = restart.to_vec();
     extra.extend(["--set", "time.end=0.04"]);
     let o = run(&out, &extra, 2);

@@ -74,9 +74,36 @@ fn motion_of(spec: &WallSpec) -> WallMotion {
     }
 }
 
+/// More particles than this is a mistyped spacing, not a run (about 20 GB of particle arrays).
+pub const MAX_PARTICLES: f64 = 5e7;
+
+/// Lattice points the fluid blocks' bounding boxes and the wall layers would hold at `dx`.
+fn particle_estimate(case: &Case, dx: f64) -> Result<f64, String> {
+    let mut n = 0.0;
+    for block in &case.fluid {
+        let (lo, hi) = geometry::bounds(&block.shape()?);
+        n += ((hi[0] - lo[0]) / dx + 2.0) * ((hi[1] - lo[1]) / dx + 2.0);
+    }
+    for w in &case.wall {
+        let length: f64 = w
+            .points
+            .windows(2)
+            .map(|s| (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]))
+            .sum();
+        n += (length / dx + 2.0) * w.layers as f64;
+    }
+    Ok(n)
+}
+
 pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
     let dx = case.particles.dx;
     let volume = dx * dx;
+    let estimate = particle_estimate(case, dx)?;
+    if estimate.is_nan() || estimate > MAX_PARTICLES {
+        return Err(format!(
+            "particles.dx = {dx} would make about {estimate:.1e} particles, more than {MAX_PARTICLES:.0e}: is the spacing mistyped?"
+        ));
+    }
     let material_index: HashMap<&str, u16> = case
         .materials
         .keys()

@@ -58,7 +58,7 @@ pub fn check(c: &Case) -> Vec<String> {
             c.free_surface.ramp
         ));
     }
-    if !(c.output.checkpoint_interval >= 0.0) {
+    if c.output.checkpoint_interval.is_nan() || c.output.checkpoint_interval < 0.0 {
         p.push(format!(
             "output.checkpoint_interval = {}: must be ≥ 0 (0: with every frame interval)",
             c.output.checkpoint_interval
@@ -242,6 +242,12 @@ pub fn check(c: &Case) -> Vec<String> {
         if w.layers == 0 {
             p.push(format!(
                 "wall.{k}.layers = 0: a wall needs at least one layer (4 fill the kernel support)"
+            ));
+        }
+        if w.layers > 64 {
+            p.push(format!(
+                "wall.{k}.layers = {}: more than 64 layers cannot be meant (4 fill the kernel support)",
+                w.layers
             ));
         }
         if w.points.len() < 2 {

@@ -16,6 +16,10 @@
 //!   and ε positive at any Δt (method-notes (38)), and the diffusion no longer bounds Δt where
 //!   an impact makes ν_T large (an explicit one stopped the Lituya run at the slide's entry).
 //!
+//! Splash particles (∇·r < D/2: less than half a kernel support filled) take no production and
+//! no ν_T; their k and ε only decay. Their |D| comes from a few neighbours and is noise: with it,
+//! droplets of the Lituya impact reached k = 700 m²/s² at laboratory scale.
+//!
 //! Wall function, for a turbulent particle with log-law wall particles in its support: its
 //! friction velocity u_τ solves u_t/u_τ = ln(E y⁺)/κ (y⁺ = u_τ y/ν) above the switch y⁺, or the
 //! linear law u_t/u_τ = y⁺ below, with y its distance from the nearest wall surface and u_t its
@@ -175,6 +179,11 @@ fn sources_of<const D: usize>(
                 nearest = Some((y, n, p.wall_body[j]));
             }
         }
+    }
+    // Splash (less than half a kernel support filled) has no resolved shear: its |D| is noise
+    // that would grow k without bound there, so it neither produces k nor carries ν_T.
+    if p.div_position[i] < 0.5 * D as f64 {
+        return Sources::LAMINAR;
     }
     let mut out = Sources {
         production: m.production(k, epsilon, p.strain_rate[i]),
