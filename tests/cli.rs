@@ -309,3 +309,29 @@ fn ctrl_c_ends_the_run_cleanly_with_a_frame_and_a_summary() {
     assert!(pvd.matches("<DataSet").count() >= 2, "{pvd}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn a_collapsing_time_step_stops_the_run_with_a_failed_frame() {
+    let out = temp("collapse");
+    let o = isph(&[
+        "run",
+        "cases/dam_break.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--set",
+        "particles.dx=0.0146",
+        "--set",
+        "time.dt_min=0.009",
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("fell below the floor") && e.contains("Cfl"), "{e}");
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"finished\": false") && summary.contains("fell below"));
+    let failed = std::fs::read_dir(out.join("particles"))
+        .unwrap()
+        .any(|e| e.unwrap().file_name().to_string_lossy().starts_with("failed_"));
+    assert!(failed, "no frame of the failing state");
+    let _ = std::fs::remove_dir_all(&out);
+}
