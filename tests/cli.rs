@@ -326,12 +326,18 @@ fn a_collapsing_time_step_stops_the_run_with_a_failed_frame() {
     ]);
     assert!(!o.status.success());
     let e = stderr(&o);
-    assert!(e.contains("fell below the floor") && e.contains("Cfl"), "{e}");
+    assert!(
+        e.contains("fell below the floor") && e.contains("Cfl"),
+        "{e}"
+    );
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"finished\": false") && summary.contains("fell below"));
-    let failed = std::fs::read_dir(out.join("particles"))
-        .unwrap()
-        .any(|e| e.unwrap().file_name().to_string_lossy().starts_with("failed_"));
+    let failed = std::fs::read_dir(out.join("particles")).unwrap().any(|e| {
+        e.unwrap()
+            .file_name()
+            .to_string_lossy()
+            .starts_with("failed_")
+    });
     assert!(failed, "no frame of the failing state");
     let _ = std::fs::remove_dir_all(&out);
 }

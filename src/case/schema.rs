@@ -237,6 +237,8 @@ pub struct TurbulenceSettings {
     pub production_limit: f64,
     pub k_min: f64,
     pub epsilon_min: f64,
+    /// Largest turbulent length scale in m (none by default).
+    pub max_length_scale: Option<f64>,
     /// k and ε of every turbulent particle at t = 0 (m²/s², m²/s³).
     pub initial_k: f64,
     pub initial_epsilon: f64,
@@ -257,6 +259,7 @@ impl Default for TurbulenceSettings {
             production_limit: m.production_limit,
             k_min: m.k_min,
             epsilon_min: m.epsilon_min,
+            max_length_scale: None,
             initial_k: 1e-8,
             initial_epsilon: 1e-8,
         }
@@ -277,6 +280,7 @@ impl TurbulenceSettings {
             production_limit: self.production_limit,
             k_min: self.k_min,
             epsilon_min: self.epsilon_min,
+            max_length_scale: self.max_length_scale.unwrap_or(f64::INFINITY),
         }
     }
 }

@@ -46,6 +46,9 @@ pub fn check(c: &Case) -> Vec<String> {
     ] {
         positive(&format!("turbulence.{key}"), value);
     }
+    if let Some(l) = t.max_length_scale {
+        positive("turbulence.max_length_scale", l);
+    }
     if c.time.dt_min >= c.time.dt_max {
         p.push(format!(
             "time.dt_min = {} is not below time.dt_max = {}: no time step can satisfy both",

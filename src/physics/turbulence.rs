@@ -16,6 +16,10 @@
 //!   and ε positive at any Δt (method-notes (38)), and the diffusion no longer bounds Δt where
 //!   an impact makes ν_T large (an explicit one stopped the Lituya run at the slide's entry).
 //!
+//! A case may bound the length scale ℓ = C_µ^¾ k^{3/2}/ε (`turbulence.max_length_scale`, by
+//! raising ε): standard k-ε has no bound where ε decays while k does not, and in the Lituya
+//! impact single particles reached ν_T = 65 m²/s (ℓ ≈ 50 m in a 2 m channel) without it.
+//!
 //! Splash particles (∇·r < D/2: less than half a kernel support filled) take no production and
 //! no ν_T; their k and ε only decay. Their |D| comes from a few neighbours and is noise: with it,
 //! droplets of the Lituya impact reached k = 700 m²/s² at laboratory scale.
@@ -55,6 +59,8 @@ pub struct KEpsilon {
     /// Floors of k (m²/s²) and ε (m²/s³).
     pub k_min: f64,
     pub epsilon_min: f64,
+    /// Largest turbulent length scale ℓ = C_µ^¾ k^{3/2}/ε in m (∞: none), kept by raising ε.
+    pub max_length_scale: f64,
 }
 
 impl Default for KEpsilon {
@@ -71,6 +77,7 @@ impl Default for KEpsilon {
             production_limit: 0.3,
             k_min: 1e-12,
             epsilon_min: 1e-12,
+            max_length_scale: f64::INFINITY,
         }
     }
 }
@@ -84,6 +91,11 @@ impl KEpsilon {
     /// Eq. 13: P = min(c_P, C_µ|D|k/ε)·k|D|.
     pub fn production(&self, k: f64, epsilon: f64, rate: f64) -> f64 {
         self.production_limit.min(self.c_mu * rate * k / epsilon) * k * rate
+    }
+
+    /// The smallest ε that keeps ℓ = C_µ^¾ k^{3/2}/ε within `max_length_scale`.
+    pub fn dissipation_floor(&self, k: f64) -> f64 {
+        (self.c_mu.powf(0.75) * k.powf(1.5) / self.max_length_scale).max(self.epsilon_min)
     }
 
     /// ε of the log-law equilibrium at wall distance y: C_µ^¾ k^{3/2}/(κ y).
@@ -315,7 +327,14 @@ pub fn update<const D: usize>(
                 .collect();
         match field {
             Field::Energy => k_new = solved,
-            Field::Dissipation => e_new = solved,
+            Field::Dissipation => {
+                e_new = solved;
+                for (e, &k) in e_new.iter_mut().zip(&k_new) {
+                    if k > 0.0 {
+                        *e = e.max(m.dissipation_floor(k));
+                    }
+                }
+            }
         }
     }
     let p = &mut s.particles;
