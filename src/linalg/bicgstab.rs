@@ -105,9 +105,16 @@ impl BiCgStab {
         self.r_hat.copy_from_slice(&self.r);
         let (mut rho, mut alpha, mut omega) = (1.0, 1.0, 1.0);
         let mut restarts = 0;
+        let (mut best, mut best_iteration) = (res, 0);
         for it in 1..=max_iterations {
             let mut rho_new = dot(&self.r_hat, &self.r);
-            if rho_new == 0.0 || omega == 0.0 {
+            // Stagnation (no new lowest residual for a long stretch) is cured by a fresh shadow
+            // residual as a breakdown is; it does not count once the restarts are used up.
+            let stagnated = it - best_iteration >= STAGNATION && restarts < MAX_RESTARTS;
+            if stagnated {
+                best_iteration = it;
+            }
+            if rho_new == 0.0 || omega == 0.0 || stagnated {
                 // A breakdown of the recurrence, not of the problem.
                 self.restart(a, b, x, &mut restarts, it, res)?;
                 (rho, alpha, omega) = (1.0, 1.0, 1.0);
@@ -175,6 +182,9 @@ impl BiCgStab {
                 .zip(&self.t)
                 .for_each(|((r, s), t)| *r = s - omega * t);
             res = norm(&self.r) / b_norm;
+            if res < best {
+                (best, best_iteration) = (res, it);
+            }
             if !res.is_finite() {
                 return Err(SolveError::Breakdown {
                     iteration: it,
@@ -239,6 +249,8 @@ impl BiCgStab {
 
 /// Restarts allowed after a breakdown of the recurrence before the solve is reported as failed.
 const MAX_RESTARTS: usize = 5;
+/// Iterations without a new lowest residual after which the solve restarts.
+const STAGNATION: usize = 400;
 
 #[cfg(test)]
 mod breakdown_tests {
