@@ -28,8 +28,9 @@ pub struct Case {
     pub shifting: ShiftingSettings,
     #[serde(default)]
     pub free_surface: FreeSurfaceSettings,
+    /// k-ε constants and initial values, for materials with `turbulent = true`.
     #[serde(default)]
-    pub turbulence: TurbulenceSettings,
+    pub turbulence: crate::physics::turbulence::KEpsilon,
     pub materials: BTreeMap<String, MaterialSpec>,
     #[serde(default)]
     pub fluid: Vec<FluidBlock>,
@@ -217,70 +218,6 @@ impl Default for FreeSurfaceSettings {
         Self {
             threshold: defaults::fs_threshold(),
             ramp: 0.0,
-        }
-    }
-}
-
-/// k-ε constants (paper Table 1) and the wall function; used by materials with
-/// `turbulent = true`. Missing keys take the defaults of `physics::turbulence::KEpsilon`.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct TurbulenceSettings {
-    pub c_mu: f64,
-    pub c_epsilon1: f64,
-    pub c_epsilon2: f64,
-    pub sigma_k: f64,
-    pub sigma_epsilon: f64,
-    pub kappa: f64,
-    pub log_law_e: f64,
-    pub y_plus_switch: f64,
-    pub production_limit: f64,
-    pub k_min: f64,
-    pub epsilon_min: f64,
-    /// Largest turbulent length scale in m (none by default).
-    pub max_length_scale: Option<f64>,
-    /// k and ε of every turbulent particle at t = 0 (m²/s², m²/s³).
-    pub initial_k: f64,
-    pub initial_epsilon: f64,
-}
-
-impl Default for TurbulenceSettings {
-    fn default() -> Self {
-        let m = crate::physics::turbulence::KEpsilon::default();
-        Self {
-            c_mu: m.c_mu,
-            c_epsilon1: m.c_epsilon1,
-            c_epsilon2: m.c_epsilon2,
-            sigma_k: m.sigma_k,
-            sigma_epsilon: m.sigma_epsilon,
-            kappa: m.kappa,
-            log_law_e: m.log_law_e,
-            y_plus_switch: m.y_plus_switch,
-            production_limit: m.production_limit,
-            k_min: m.k_min,
-            epsilon_min: m.epsilon_min,
-            max_length_scale: None,
-            initial_k: 1e-8,
-            initial_epsilon: 1e-8,
-        }
-    }
-}
-
-impl TurbulenceSettings {
-    pub fn model(&self) -> crate::physics::turbulence::KEpsilon {
-        crate::physics::turbulence::KEpsilon {
-            c_mu: self.c_mu,
-            c_epsilon1: self.c_epsilon1,
-            c_epsilon2: self.c_epsilon2,
-            sigma_k: self.sigma_k,
-            sigma_epsilon: self.sigma_epsilon,
-            kappa: self.kappa,
-            log_law_e: self.log_law_e,
-            y_plus_switch: self.y_plus_switch,
-            production_limit: self.production_limit,
-            k_min: self.k_min,
-            epsilon_min: self.epsilon_min,
-            max_length_scale: self.max_length_scale.unwrap_or(f64::INFINITY),
         }
     }
 }

@@ -40,8 +40,10 @@ use crate::state::{State, WallCondition};
 use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
 
-/// Constants of the model (paper Table 1) and of the wall function.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Constants of the model (paper Table 1) and of the wall function, and the initial values: the
+/// case file's `[turbulence]` table (missing keys take these defaults).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct KEpsilon {
     pub c_mu: f64,
     pub c_epsilon1: f64,
@@ -59,8 +61,12 @@ pub struct KEpsilon {
     /// Floors of k (m²/s²) and ε (m²/s³).
     pub k_min: f64,
     pub epsilon_min: f64,
-    /// Largest turbulent length scale ℓ = C_µ^¾ k^{3/2}/ε in m (∞: none), kept by raising ε.
-    pub max_length_scale: f64,
+    /// Largest turbulent length scale ℓ = C_µ^¾ k^{3/2}/ε in m (none by default), kept by
+    /// raising ε.
+    pub max_length_scale: Option<f64>,
+    /// k and ε of every turbulent particle at t = 0 (m²/s², m²/s³).
+    pub initial_k: f64,
+    pub initial_epsilon: f64,
 }
 
 impl Default for KEpsilon {
@@ -77,7 +83,9 @@ impl Default for KEpsilon {
             production_limit: 0.3,
             k_min: 1e-12,
             epsilon_min: 1e-12,
-            max_length_scale: f64::INFINITY,
+            max_length_scale: None,
+            initial_k: 1e-8,
+            initial_epsilon: 1e-8,
         }
     }
 }
@@ -95,7 +103,10 @@ impl KEpsilon {
 
     /// The smallest ε that keeps ℓ = C_µ^¾ k^{3/2}/ε within `max_length_scale`.
     pub fn dissipation_floor(&self, k: f64) -> f64 {
-        (self.c_mu.powf(0.75) * k.powf(1.5) / self.max_length_scale).max(self.epsilon_min)
+        match self.max_length_scale {
+            Some(l) => (self.c_mu.powf(0.75) * k.powf(1.5) / l).max(self.epsilon_min),
+            None => self.epsilon_min,
+        }
     }
 
     /// ε of the log-law equilibrium at wall distance y: C_µ^¾ k^{3/2}/(κ y).
