@@ -27,7 +27,8 @@
 //! Wall function, for a turbulent particle with log-law wall particles in its support: its
 //! friction velocity u_τ solves u_t/u_τ = ln(E y⁺)/κ (y⁺ = u_τ y/ν) above the switch y⁺, or the
 //! linear law u_t/u_τ = y⁺ below, with y its distance from the nearest wall surface and u_t its
-//! velocity along the wall. The wall shear ρu_τ² acts against u_t as −2|Σ_w V_w ∇W| u_τ² per
+//! velocity along the wall (y at least dx/4; beyond a convex corner, the distance to the corner).
+//! The wall shear ρu_τ² acts against u_t as −2|Σ_w V_w ∇W| u_τ² per
 //! unit mass, Σ over the wall and dummy particles: on a plane wall these weights sum over the
 //! fluid to half the kernel, so the fluid feels exactly ρu_τ² per unit wall area. In the first
 //! layer (y < dx) production is u_τ³/κy and ε = C_µ^¾ k^{3/2}/κy (the log-law equilibrium).
@@ -139,6 +140,9 @@ impl KEpsilon {
     }
 }
 
+/// Smallest wall distance, in dx, the wall function evaluates.
+pub const MIN_WALL_DISTANCE_DX: f64 = 0.25;
+
 /// Whether particle i carries k-ε turbulence.
 pub fn is_turbulent<const D: usize>(s: &State<D>, i: usize) -> bool {
     s.settings.turbulence.is_some()
@@ -196,8 +200,14 @@ fn sources_of<const D: usize>(
         let r = pairs.rij[q];
         wall_gradient += r * (pairs.f[q] * p.volume[j]);
         if p.kind[j] == Kind::Wall {
+            // From the wall particle's surface point to i: the normal distance where i lies over
+            // that particle's dx-long patch of surface, else (beyond a convex corner) the
+            // distance to the point itself, never a projection onto a line i is not over.
             let n = p.wall_normal[j];
-            let y = (r + (p.position[j] - p.wall_point[j])).dot(&n);
+            let offset = r + (p.position[j] - p.wall_point[j]);
+            let normal = offset.dot(&n);
+            let over_patch = normal > 0.0 && (offset - n * normal).norm() <= 0.5 * s.settings.dx;
+            let y = if over_patch { normal } else { offset.norm() };
             if nearest.is_none_or(|(best, _, _)| y < best) {
                 nearest = Some((y, n, p.wall_body[j]));
             }
@@ -214,7 +224,9 @@ fn sources_of<const D: usize>(
         ..Sources::LAMINAR
     };
     if let Some((y, n, body)) = nearest {
-        let y = y.max(1e-3 * s.settings.dx);
+        // The first layer sits at dx/2; closer than dx/4 the wall law is not resolved, and the
+        // production u_τ³/κy would grow without bound (it made ν_T ~ 10⁹ m²/s at a crest).
+        let y = y.max(MIN_WALL_DISTANCE_DX * s.settings.dx);
         let relative = p.velocity[i] - s.wall_velocity(body);
         let along = relative - n * relative.dot(&n);
         let speed = along.norm();
