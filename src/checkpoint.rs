@@ -16,7 +16,7 @@ use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"ISPHCKPT";
 /// Bump when the payload layout changes; older files are then refused with a message.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 /// Magic, version, payload length, CRC.
 const HEADER: usize = 8 + 4 + 8 + 4;
 
@@ -179,6 +179,7 @@ impl<const D: usize> Checkpoint<D> {
             smoothed_density,
             density_gradient,
             strain_rate,
+            vorticity,
             viscosity,
             saturation_time,
             turbulent_energy,
@@ -203,6 +204,7 @@ impl<const D: usize> Checkpoint<D> {
         w.f64s(smoothed_density);
         w.vectors(density_gradient);
         w.f64s(strain_rate);
+        w.f64s(vorticity);
         w.f64s(viscosity);
         w.f64s(saturation_time);
         w.f64s(turbulent_energy);
@@ -277,6 +279,7 @@ impl<const D: usize> Checkpoint<D> {
             smoothed_density: r.f64s()?,
             density_gradient: r.vectors()?,
             strain_rate: r.f64s()?,
+            vorticity: r.f64s()?,
             viscosity: r.f64s()?,
             saturation_time: r.f64s()?,
             turbulent_energy: r.f64s()?,
@@ -303,6 +306,7 @@ impl<const D: usize> Checkpoint<D> {
             particles.smoothed_density.len(),
             particles.density_gradient.len(),
             particles.strain_rate.len(),
+            particles.vorticity.len(),
             particles.viscosity.len(),
             particles.saturation_time.len(),
             particles.turbulent_energy.len(),

@@ -40,6 +40,8 @@ pub struct Particles<const D: usize> {
     pub density_gradient: Vec<Vector<D>>,
     /// |D| = √(½ D:D) with D = ∇u + ∇uᵀ (paper eq. 17), 1/s.
     pub strain_rate: Vec<f64>,
+    /// |Ω| = √(½ W:W) with W = ∇u − ∇uᵀ, 1/s (|D| in simple shear, 0 in pure strain).
+    pub vorticity: Vec<f64>,
     /// µ̃: effective dynamic viscosity (rheology, then smoothed as eq. 28), Pa·s.
     pub viscosity: Vec<f64>,
     /// Time t0 the particle first reached the water level (saturating materials; ∞ before).
@@ -102,6 +104,7 @@ impl<const D: usize> Particles<D> {
         self.smoothed_density.push(p.density);
         self.density_gradient.push(Vector::zero());
         self.strain_rate.push(0.0);
+        self.vorticity.push(0.0);
         self.viscosity.push(p.viscosity);
         self.saturation_time.push(f64::INFINITY);
         self.turbulent_energy.push(0.0);
@@ -148,6 +151,7 @@ impl<const D: usize> Particles<D> {
         gather(&mut self.smoothed_density, order);
         gather(&mut self.density_gradient, order);
         gather(&mut self.strain_rate, order);
+        gather(&mut self.vorticity, order);
         gather(&mut self.viscosity, order);
         gather(&mut self.saturation_time, order);
         gather(&mut self.turbulent_energy, order);

@@ -146,6 +146,7 @@ fn vtu_reads_back_in_vtk() {
         "id",
         "smoothed_density",
         "strain_rate",
+        "vorticity",
         "viscosity",
         "saturation_time",
         "turbulent_energy",

@@ -124,7 +124,7 @@ pub fn write_vtu(path: &Path, points: &[[f64; 3]], fields: &[Field]) -> io::Resu
 
 /// Builds the standard particle fields: velocity (3 comps), pressure, density, kind (Int: 0 fluid,
 /// 1 wall, 2 dummy), phase (Int), free_surface (Int 0/1), div_position, id (Int),
-/// smoothed_density, strain_rate |D|, viscosity µ̃ (laminar plus eddy), saturation_time t0 (−1
+/// smoothed_density, strain_rate |D|, vorticity |Ω|, viscosity µ̃ (laminar plus eddy), saturation_time t0 (−1
 /// before the particle reaches the water), turbulent_energy k, dissipation ε, eddy_viscosity
 /// ν_T, wall_y_plus, then extra caller-supplied fields appended.
 pub fn write_particles<const D: usize>(
@@ -184,6 +184,10 @@ pub fn write_particles<const D: usize>(
         Field {
             name: "strain_rate",
             data: FieldData::Scalar(&p.strain_rate),
+        },
+        Field {
+            name: "vorticity",
+            data: FieldData::Scalar(&p.vorticity),
         },
         Field {
             name: "viscosity",
@@ -424,6 +428,7 @@ mod tests {
                 "id",
                 "smoothed_density",
                 "strain_rate",
+                "vorticity",
                 "viscosity",
                 "saturation_time",
                 "turbulent_energy",

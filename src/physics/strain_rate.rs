@@ -70,24 +70,30 @@ pub fn velocity_gradient<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: u
     }))
 }
 
-/// Writes D (eq. 18) into `tensor` and |D| into the particles, for every fluid particle.
+/// Writes D (eq. 18) into `tensor`, and |D| and the vorticity |Ω| = √(½ W:W) with
+/// W = G − Gᵀ (equal to |D| in simple shear, 0 in pure strain) into the particles, for every
+/// fluid particle.
 pub fn compute<const D: usize>(s: &mut State<D>, pairs: &PairList<D>, tensor: &mut Vec<Matrix<D>>) {
-    tensor.resize(s.particles.len(), Matrix::zero());
     let state = &*s;
-    tensor
-        .par_iter_mut()
-        .enumerate()
+    let (strain, vorticity): (Vec<Matrix<D>>, Vec<f64>) = (0..state.particles.len())
+        .into_par_iter()
         .with_min_len(256)
-        .for_each(|(i, d)| {
-            *d = if state.particles.kind[i] == Kind::Fluid {
-                symmetric_part(&velocity_gradient(state, pairs, i))
-            } else {
-                Matrix::zero()
-            };
-        });
+        .map(|i| {
+            if state.particles.kind[i] != Kind::Fluid {
+                return (Matrix::zero(), 0.0);
+            }
+            let g = velocity_gradient(state, pairs, i);
+            let spin: Matrix<D> = Matrix(std::array::from_fn(|r| {
+                std::array::from_fn(|c| g.0[r][c] - g.0[c][r])
+            }));
+            (symmetric_part(&g), invariant(&spin))
+        })
+        .unzip();
+    *tensor = strain;
     for (rate, d) in s.particles.strain_rate.iter_mut().zip(tensor.iter()) {
         *rate = invariant(d);
     }
+    s.particles.vorticity = vorticity;
 }
 
 #[cfg(test)]

@@ -59,6 +59,8 @@ pub struct KEpsilon {
     pub y_plus_switch: f64,
     /// c_P of the production limit P ≤ c_P k|D| (eq. 13).
     pub production_limit: f64,
+    /// Which production: the paper's eq. 13, or Kato–Launder's.
+    pub production: Production,
     /// Floors of k (m²/s²) and ε (m²/s³).
     pub k_min: f64,
     pub epsilon_min: f64,
@@ -82,6 +84,7 @@ impl Default for KEpsilon {
             log_law_e: 9.8,
             y_plus_switch: 11.225,
             production_limit: 0.3,
+            production: Production::Strain,
             k_min: 1e-12,
             epsilon_min: 1e-12,
             max_length_scale: None,
@@ -91,15 +94,31 @@ impl Default for KEpsilon {
     }
 }
 
+/// The production term of the k equation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Production {
+    /// P = min(c_P, C_µ|D|k/ε)·k|D| = min(c_P k|D|, ν_T|D|²) (paper eq. 13).
+    Strain,
+    /// P = min(c_P k|D|, ν_T|D||Ω|) (Kato & Launder 1993): the same in shear, where |Ω| = |D|,
+    /// and none in irrotational strain, where standard k-ε makes far too much k (stagnation
+    /// points, impinging jets, a slide driving into water).
+    KatoLaunder,
+}
+
 impl KEpsilon {
     /// ν_T = C_µ k²/ε (eq. 14 over ρ).
     pub fn eddy_viscosity(&self, k: f64, epsilon: f64) -> f64 {
         self.c_mu * k * k / epsilon
     }
 
-    /// Eq. 13: P = min(c_P, C_µ|D|k/ε)·k|D|.
-    pub fn production(&self, k: f64, epsilon: f64, rate: f64) -> f64 {
-        self.production_limit.min(self.c_mu * rate * k / epsilon) * k * rate
+    /// Eq. 13, P = min(c_P, C_µ|D|k/ε)·k|D|, or with |Ω| for |D| inside the min (Kato–Launder).
+    pub fn production(&self, k: f64, epsilon: f64, rate: f64, vorticity: f64) -> f64 {
+        let second = match self.production {
+            Production::Strain => rate,
+            Production::KatoLaunder => vorticity,
+        };
+        self.production_limit.min(self.c_mu * second * k / epsilon) * k * rate
     }
 
     /// The smallest ε that keeps ℓ = C_µ^¾ k^{3/2}/ε within `max_length_scale`.
@@ -219,7 +238,7 @@ fn sources_of<const D: usize>(
         return Sources::LAMINAR;
     }
     let mut out = Sources {
-        production: m.production(k, epsilon, p.strain_rate[i]),
+        production: m.production(k, epsilon, p.strain_rate[i], p.vorticity[i]),
         eddy_viscosity: m.eddy_viscosity(k, epsilon),
         ..Sources::LAMINAR
     };
@@ -441,13 +460,26 @@ mod tests {
     }
 
     #[test]
+    fn kato_launder_production_vanishes_in_pure_strain_only() {
+        let m = KEpsilon {
+            production: Production::KatoLaunder,
+            ..KEpsilon::default()
+        };
+        let (k, epsilon, rate) = (1.0, 10.0, 5.0);
+        assert_eq!(m.production(k, epsilon, rate, 0.0), 0.0);
+        let shear = m.production(k, epsilon, rate, rate);
+        assert_eq!(shear, KEpsilon::default().production(k, epsilon, rate, 0.0));
+        assert!(shear > 0.0);
+    }
+
+    #[test]
     fn production_limit_is_inactive_in_the_equilibrium_log_layer() {
         let m = KEpsilon::default();
         let (u_tau, y) = (1.0, 0.1);
         let k = u_tau * u_tau / m.c_mu.sqrt();
         let epsilon = u_tau.powi(3) / (m.kappa * y);
         let rate = u_tau / (m.kappa * y);
-        let p = m.production(k, epsilon, rate);
+        let p = m.production(k, epsilon, rate, rate);
         assert!((p - epsilon).abs() < 1e-9 * epsilon, "P {p} vs ε {epsilon}");
         assert!((m.wall_dissipation(k, y) - epsilon).abs() < 1e-9 * epsilon);
         assert!((m.eddy_viscosity(k, epsilon) - m.kappa * u_tau * y).abs() < 1e-12);
