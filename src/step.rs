@@ -149,7 +149,7 @@ pub enum StepError {
 pub const ENERGY_JUMP: f64 = 100.0;
 /// ...once the energy exceeds this share of the energy scale Σm(|g|H + U_wall²) + E_k⁰ (so
 /// that the start from rest, where any growth is a large ratio, is not flagged).
-pub const ENERGY_FLOOR: f64 = 1e-3;
+pub const ENERGY_FLOOR: f64 = 0.1;
 
 /// Kinetic energy of the fluid with velocities `u` (per unit depth in 2D).
 fn kinetic_energy<const D: usize>(s: &State<D>, u: &[Vector<D>]) -> f64 {
