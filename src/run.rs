@@ -357,6 +357,16 @@ pub fn run(
         Simulation::new(state)
     }
     .map_err(RunError::Setup)?;
+    if progress.is_some() {
+        // The report of the stopped run re-timed its probe files; the run appends to the raw ones.
+        for spec in &case.probe {
+            let path = out.join("probes").join(format!("{}.csv", spec.name()));
+            if path.exists() {
+                crate::report::timeline::undo_retime(&path)
+                    .map_err(|e| RunError::Setup(format!("{e:#}")))?;
+            }
+        }
+    }
     let mut probes = Probes::create(
         &case.probe,
         &sim.state,

@@ -112,16 +112,34 @@ pub fn find_impact(motion: &Table) -> Option<Impact> {
     })
 }
 
-/// Rewrites a probe table with `time_after_impact_s` as its first column (replacing an
-/// earlier one), atomically.
-pub fn retime(path: &Path, impact_time: f64) -> Result<Table> {
+/// A probe table without the `time_after_impact_s` column a report added, if it has one.
+fn read_without_impact_time(path: &Path) -> Result<(Table, bool)> {
     let mut table = Table::read(path)?;
-    if table.header.first().map(String::as_str) == Some(AFTER_IMPACT) {
+    let retimed = table.header.first().map(String::as_str) == Some(AFTER_IMPACT);
+    if retimed {
         table.header.remove(0);
         table.rows.iter_mut().for_each(|r| {
             r.remove(0);
         });
     }
+    Ok((table, retimed))
+}
+
+/// Puts a probe table a report re-timed back as the run wrote it (a restart appends to it).
+pub fn undo_retime(path: &Path) -> Result<()> {
+    let (table, retimed) = read_without_impact_time(path)?;
+    if retimed {
+        let header: Vec<&str> = table.header.iter().map(String::as_str).collect();
+        write_table(path, &header, &table.rows)
+            .with_context(|| format!("rewriting {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// Rewrites a probe table with `time_after_impact_s` as its first column (replacing an
+/// earlier one), atomically.
+pub fn retime(path: &Path, impact_time: f64) -> Result<Table> {
+    let (mut table, _) = read_without_impact_time(path)?;
     let k = table
         .header
         .iter()
@@ -192,6 +210,20 @@ mod tests {
         let again = retime(&path, 1.0).unwrap();
         assert_eq!(again.header, [AFTER_IMPACT, "time_s", "elevation_m"]);
         assert_eq!(again.rows, vec![vec![0.0, 1.0, 2.0], vec![2.0, 3.0, 4.0]]);
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn undoing_a_retime_gives_back_the_file_the_run_wrote() {
+        let path = std::env::temp_dir().join(format!("isph-unretime-{}.csv", std::process::id()));
+        write_table(&path, &["time_s", "x_m"], &[vec![0.1 + 0.2, 2.0]]).unwrap();
+        let original = std::fs::read(&path).unwrap();
+        retime(&path, 0.25).unwrap();
+        assert_ne!(std::fs::read(&path).unwrap(), original);
+        undo_retime(&path).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), original);
+        undo_retime(&path).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), original);
         std::fs::remove_file(&path).unwrap();
     }
 }
