@@ -89,6 +89,12 @@ enum Command {
 }
 
 fn main() {
+    // Like other command-line tools, end quietly when the reader of stdout goes away
+    // (`isph check ... | head`) instead of panicking on the failed write.
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     if let Err(e) = real_main() {
         eprintln!("error: {e:#}");
         std::process::exit(1);

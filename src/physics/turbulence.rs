@@ -162,6 +162,16 @@ impl KEpsilon {
 /// Smallest wall distance, in dx, the wall function evaluates.
 pub const MIN_WALL_DISTANCE_DX: f64 = 0.25;
 
+/// Distance to the wall of a particle at `offset` from a wall particle's surface point (normal
+/// `n` into the fluid): the normal distance where the particle lies over that particle's
+/// dx-long patch of surface, else (beyond a convex corner, or behind) the distance to the point
+/// itself, never a projection onto a line the particle is not over.
+pub fn wall_distance<const D: usize>(offset: Vector<D>, n: Vector<D>, dx: f64) -> f64 {
+    let normal = offset.dot(&n);
+    let over_patch = normal > 0.0 && (offset - n * normal).norm() <= 0.5 * dx;
+    if over_patch { normal } else { offset.norm() }
+}
+
 /// Whether particle i carries k-ε turbulence.
 pub fn is_turbulent<const D: usize>(s: &State<D>, i: usize) -> bool {
     s.settings.turbulence.is_some()
@@ -219,14 +229,8 @@ fn sources_of<const D: usize>(
         let r = pairs.rij[q];
         wall_gradient += r * (pairs.f[q] * p.volume[j]);
         if p.kind[j] == Kind::Wall {
-            // From the wall particle's surface point to i: the normal distance where i lies over
-            // that particle's dx-long patch of surface, else (beyond a convex corner) the
-            // distance to the point itself, never a projection onto a line i is not over.
             let n = p.wall_normal[j];
-            let offset = r + (p.position[j] - p.wall_point[j]);
-            let normal = offset.dot(&n);
-            let over_patch = normal > 0.0 && (offset - n * normal).norm() <= 0.5 * s.settings.dx;
-            let y = if over_patch { normal } else { offset.norm() };
+            let y = wall_distance(r + (p.position[j] - p.wall_point[j]), n, s.settings.dx);
             if nearest.is_none_or(|(best, _, _)| y < best) {
                 nearest = Some((y, n, p.wall_body[j]));
             }
@@ -457,6 +461,19 @@ mod tests {
         let got = m.friction_velocity(u_tau * u_tau * y / nu, y, nu);
         assert!((got - u_tau).abs() < 1e-12);
         assert_eq!(m.friction_velocity(0.0, y, nu), 0.0);
+    }
+
+    #[test]
+    fn wall_distance_is_normal_over_the_patch_and_to_the_point_beyond_it() {
+        let (n, dx) = (Vector([0.0, 1.0]), 0.1);
+        // Over the patch: the height above the surface.
+        assert!((wall_distance(Vector([0.04, 0.05]), n, dx) - 0.05).abs() < 1e-15);
+        // Beside the patch, past a convex corner: the distance to the surface point, not the
+        // projected 0.001 that made the wall function diverge.
+        let d = wall_distance(Vector([0.3, 0.001]), n, dx);
+        assert!((d - 0.3f64.hypot(0.001)).abs() < 1e-15);
+        // Behind the surface line: never a negative or zero distance.
+        assert!(wall_distance(Vector([0.0, -0.02]), n, dx) > 0.0);
     }
 
     #[test]
