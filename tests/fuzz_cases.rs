@@ -23,34 +23,10 @@ fn case_texts() -> Vec<String> {
     texts
 }
 
-/// Rough particle count of a case, to skip building the few mutants that ask for millions of
-/// particles (they are valid, only slow; the builder's own limit is tested elsewhere).
+/// Whether a case is small enough to build in a test: the few mutants that ask for millions of
+/// particles are valid, only slow (the builder's own limit is tested below).
 fn small_enough(c: &Case) -> bool {
-    let dx = c.particles.dx;
-    let mut n = 0.0;
-    for f in &c.fluid {
-        let mut points: Vec<[f64; 2]> = f.vertices.clone().unwrap_or_default();
-        points.extend(f.min.iter().chain(&f.max).chain(&f.start).chain(&f.end));
-        let (x0, x1, y0, y1) = points.iter().fold(
-            (
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-            ),
-            |(a, b, c, d), p| (a.min(p[0]), b.max(p[0]), c.min(p[1]), d.max(p[1])),
-        );
-        n += ((x1 - x0) / dx + 4.0) * ((y1 - y0) / dx + 4.0 + f.thickness.unwrap_or(0.0) / dx);
-    }
-    for w in &c.wall {
-        let len: f64 = w
-            .points
-            .windows(2)
-            .map(|s| (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]))
-            .sum();
-        n += (len / dx + 2.0) * w.layers as f64;
-    }
-    n.is_finite() && n < 3e5
+    case::build::particle_estimate(c, c.particles.dx).is_ok_and(|n| n < 3e5)
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

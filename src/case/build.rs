@@ -78,7 +78,7 @@ fn motion_of(spec: &WallSpec) -> WallMotion {
 pub const MAX_PARTICLES: f64 = 5e7;
 
 /// Lattice points the fluid blocks' bounding boxes and the wall layers would hold at `dx`.
-fn particle_estimate(case: &Case, dx: f64) -> Result<f64, String> {
+pub fn particle_estimate(case: &Case, dx: f64) -> Result<f64, String> {
     let mut n = 0.0;
     for block in &case.fluid {
         let (lo, hi) = geometry::bounds(&block.shape()?);
