@@ -74,26 +74,31 @@ pub fn velocity_gradient<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: u
 /// W = G − Gᵀ (equal to |D| in simple shear, 0 in pure strain) into the particles, for every
 /// fluid particle.
 pub fn compute<const D: usize>(s: &mut State<D>, pairs: &PairList<D>, tensor: &mut Vec<Matrix<D>>) {
+    let n = s.particles.len();
+    tensor.resize(n, Matrix::zero());
+    let mut vorticity = std::mem::take(&mut s.particles.vorticity);
+    vorticity.resize(n, 0.0);
     let state = &*s;
-    let (strain, vorticity): (Vec<Matrix<D>>, Vec<f64>) = (0..state.particles.len())
-        .into_par_iter()
+    tensor
+        .par_iter_mut()
+        .zip(vorticity.par_iter_mut())
+        .enumerate()
         .with_min_len(256)
-        .map(|i| {
-            if state.particles.kind[i] != Kind::Fluid {
-                return (Matrix::zero(), 0.0);
-            }
-            let g = velocity_gradient(state, pairs, i);
-            let spin: Matrix<D> = Matrix(std::array::from_fn(|r| {
-                std::array::from_fn(|c| g.0[r][c] - g.0[c][r])
-            }));
-            (symmetric_part(&g), invariant(&spin))
-        })
-        .unzip();
-    *tensor = strain;
+        .for_each(|(i, (d, w))| {
+            (*d, *w) = if state.particles.kind[i] == Kind::Fluid {
+                let g = velocity_gradient(state, pairs, i);
+                let spin: Matrix<D> = Matrix(std::array::from_fn(|r| {
+                    std::array::from_fn(|c| g.0[r][c] - g.0[c][r])
+                }));
+                (symmetric_part(&g), invariant(&spin))
+            } else {
+                (Matrix::zero(), 0.0)
+            };
+        });
+    s.particles.vorticity = vorticity;
     for (rate, d) in s.particles.strain_rate.iter_mut().zip(tensor.iter()) {
         *rate = invariant(d);
     }
-    s.particles.vorticity = vorticity;
 }
 
 #[cfg(test)]
