@@ -28,7 +28,7 @@ pub struct Workspace<const D: usize> {
     pub strain_tensor: Vec<Matrix<D>>,
     pub viscous: viscosity::ImplicitSolve<D>,
     pub ppe: Ppe<D>,
-    pub turbulence: turbulence::Solve,
+    pub turbulence: turbulence::Solve<D>,
     /// Wall-function shear acceleration (empty without turbulence).
     pub wall_shear: Vec<Vector<D>>,
     /// Shifting displacement of every particle in this step.

@@ -30,7 +30,8 @@
 //! velocity along the wall (y at least dx/4; beyond a convex corner, the distance to the corner).
 //! The wall shear ρu_τ² acts against u_t as −2|Σ_w V_w ∇W| u_τ² per
 //! unit mass, Σ over the wall and dummy particles: on a plane wall these weights sum over the
-//! fluid to half the kernel, so the fluid feels exactly ρu_τ² per unit wall area. In the first
+//! fluid to half the kernel (in the continuum limit), so the fluid feels ρu_τ² per unit wall
+//! area; the channel's force balance checks it (`isph validate turbulent_channel`). In the first
 //! layer (y < dx) production is u_τ³/κy and ε = C_µ^¾ k^{3/2}/κy (the log-law equilibrium).
 
 use crate::linalg::{BiCgStab, CsrMatrix, SolveError};
@@ -180,7 +181,7 @@ pub fn is_turbulent<const D: usize>(s: &State<D>, i: usize) -> bool {
 }
 
 /// What the wall function and the production give one particle, from the step-n values.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 struct Sources<const D: usize> {
     production: f64,
     /// ν_T from the step-n values, for this step's viscous term and diffusion.
@@ -268,10 +269,13 @@ fn sources_of<const D: usize>(
 
 /// Scratch of the k and ε solves, kept between steps.
 #[derive(Debug, Default)]
-pub struct Solve {
+pub struct Solve<const D: usize> {
+    sources: Vec<Sources<D>>,
     matrix: CsrMatrix,
     rhs: Vec<f64>,
     x: Vec<f64>,
+    /// k at the end of the step, while ε is solved.
+    k: Vec<f64>,
     solver: BiCgStab,
 }
 
@@ -293,29 +297,29 @@ pub fn update<const D: usize>(
     pairs: &PairList<D>,
     dt: f64,
     wall_shear: &mut Vec<Vector<D>>,
-    w: &mut Solve,
+    w: &mut Solve<D>,
 ) -> Result<usize, SolveError> {
     wall_shear.clear();
     let Some(m) = s.settings.turbulence else {
         return Ok(0);
     };
     let state = &*s;
-    let sources: Vec<Sources<D>> = (0..state.particles.len())
-        .into_par_iter()
-        .with_min_len(256)
-        .map(|i| sources_of(state, &m, pairs, i))
-        .collect();
+    w.sources.clear();
+    w.sources.par_extend(
+        (0..state.particles.len())
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|i| sources_of(state, &m, pairs, i)),
+    );
     let mut iterations = 0;
-    let mut k_new: Vec<f64> = Vec::new();
-    let mut e_new: Vec<f64> = Vec::new();
     for field in [Field::Energy, Field::Dissipation] {
         let p = &state.particles;
         let eta2 = state.eta2();
-        let (sigma, floor, values) = match field {
-            Field::Energy => (m.sigma_k, m.k_min, &p.turbulent_energy),
-            Field::Dissipation => (m.sigma_epsilon, m.epsilon_min, &p.dissipation),
+        let (sigma, values) = match field {
+            Field::Energy => (m.sigma_k, &p.turbulent_energy),
+            Field::Dissipation => (m.sigma_epsilon, &p.dissipation),
         };
-        let (sources, k_solved) = (&sources, &k_new);
+        let (sources, k_solved) = (&w.sources, &w.k);
         w.matrix.assemble(p.len(), &mut w.rhs, |i, entries| {
             let src = &sources[i];
             if !is_turbulent(state, i) {
@@ -360,32 +364,23 @@ pub fn update<const D: usize>(
             state.settings.viscous_max_iterations,
         )?;
         iterations += report.iterations;
-        let solved: Vec<f64> =
-            w.x.iter()
-                .enumerate()
-                .map(|(i, &v)| {
-                    if is_turbulent(state, i) {
-                        v.max(floor)
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
-        match field {
-            Field::Energy => k_new = solved,
-            Field::Dissipation => {
-                e_new = solved;
-                for (e, &k) in e_new.iter_mut().zip(&k_new) {
-                    if k > 0.0 {
-                        *e = e.max(m.dissipation_floor(k));
-                    }
-                }
-            }
+        for (i, v) in w.x.iter_mut().enumerate() {
+            *v = if !is_turbulent(state, i) {
+                0.0
+            } else if field == Field::Dissipation {
+                v.max(m.dissipation_floor(w.k[i]))
+            } else {
+                v.max(m.k_min)
+            };
+        }
+        if field == Field::Energy {
+            std::mem::swap(&mut w.k, &mut w.x);
         }
     }
+    let sources = &w.sources;
     let p = &mut s.particles;
-    p.turbulent_energy = k_new;
-    p.dissipation = e_new;
+    std::mem::swap(&mut p.turbulent_energy, &mut w.k);
+    std::mem::swap(&mut p.dissipation, &mut w.x);
     wall_shear.extend(sources.iter().map(|n| n.shear));
     for (i, src) in sources.iter().enumerate() {
         if p.kind[i] == Kind::Fluid {
@@ -474,6 +469,20 @@ mod tests {
         assert!((d - 0.3f64.hypot(0.001)).abs() < 1e-15);
         // Behind the surface line: never a negative or zero distance.
         assert!(wall_distance(Vector([0.0, -0.02]), n, dx) > 0.0);
+    }
+
+    #[test]
+    fn the_dissipation_floor_keeps_the_length_scale_bound() {
+        let m = KEpsilon {
+            max_length_scale: Some(0.2),
+            ..KEpsilon::default()
+        };
+        for k in [1e-6, 0.3, 240.0] {
+            let epsilon = m.dissipation_floor(k);
+            let length = m.c_mu.powf(0.75) * k.powf(1.5) / epsilon;
+            assert!(length <= 0.2 * (1.0 + 1e-12), "ℓ = {length} at k = {k}");
+        }
+        assert_eq!(KEpsilon::default().dissipation_floor(240.0), 1e-12);
     }
 
     #[test]
