@@ -485,12 +485,16 @@ pub fn run(
             next_probe = sim.state.time + case.output.probe_interval;
         }
         probes.sample_profiles(&sim.state).map_err(io)?;
-        if case.output.frames && sim.state.time >= next_frame - 1e-12 {
+        let frame_due = case.output.frames && sim.state.time >= next_frame - 1e-12;
+        let checkpoint_due = sim.state.time >= next_checkpoint - 1e-12;
+        if frame_due {
             frames.write(&sim.state, "frame").map_err(io)?;
             next_frame += case.output.interval;
             while next_frame <= sim.state.time {
                 next_frame += case.output.interval;
             }
+        }
+        if frame_due || checkpoint_due {
             totals.fill(
                 &mut summary,
                 &sim.state,
@@ -498,19 +502,14 @@ pub fn run(
                 frames.count,
                 started,
             );
+        }
+        if frame_due {
             write_summary(&out, &summary).map_err(io)?;
         }
-        if sim.state.time >= next_checkpoint - 1e-12 {
+        if checkpoint_due {
             while next_checkpoint <= sim.state.time + 1e-12 {
                 next_checkpoint += checkpoint_interval;
             }
-            totals.fill(
-                &mut summary,
-                &sim.state,
-                &sim.ws.neighbours.pairs,
-                frames.count,
-                started,
-            );
             let p = bookkeeping(
                 &summary,
                 &totals,
