@@ -1,80 +1,163 @@
-//! `isph bench`: the dam break at several resolutions, timed per stage. Wall-clock figures on a
-//! shared machine are noisy; compare versions by running both in one session.
+//! `isph bench`: the dam break at several resolutions, timed per stage, for one or more variants
+//! of the case (`--variant "solver.preconditioner=amg"`) run alternately in the same process, so
+//! that a change is measured as a ratio against its baseline on the same noisy machine.
 
 use crate::case;
+use crate::output::vtu;
 use crate::simulation::Simulation;
+use crate::step::StageSeconds;
 use anyhow::Result;
 use std::path::Path;
 use std::time::Instant;
 
+/// Width of the dam-break column in `cases/dam_break.toml`, m.
+const COLUMN_WIDTH: f64 = 0.146;
+
+/// How long each run lasts.
+#[derive(Clone, Copy, Debug)]
+pub struct Length {
+    /// Simulated seconds.
+    pub time: f64,
+    /// At most this many steps (whichever comes first).
+    pub max_steps: Option<u64>,
+}
+
 /// One timed run.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct BenchRow {
+    pub variant: String,
     pub particles_across: usize,
     pub particles: usize,
     pub steps: u64,
+    pub simulated: f64,
     pub seconds: f64,
-    pub steps_per_s: f64,
-    pub particle_steps_per_s: f64,
-    pub ppe_fraction: f64,
-    pub neighbour_fraction: f64,
+    pub stages: StageSeconds,
     pub ppe_iterations_mean: f64,
+    /// Seconds to write one VTU frame of the final state.
+    pub frame_seconds: f64,
+    /// Resident memory added by the simulation, bytes per particle (None off Linux).
+    pub bytes_per_particle: Option<f64>,
 }
 
-/// Runs the dam break with `across` particles over the column width for `time` seconds.
-pub fn dam_break(across: usize, time: f64) -> Result<BenchRow> {
+impl BenchRow {
+    pub fn seconds_per_step(&self) -> f64 {
+        self.seconds / self.steps.max(1) as f64
+    }
+}
+
+/// Runs the dam break with `across` particles over the column width, with `overrides`.
+pub fn dam_break(across: usize, length: Length, variant: &str) -> Result<BenchRow> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/dam_break.toml");
-    let dx = 0.146 / across as f64;
-    let c = case::load(
-        &path,
-        &[format!("particles.dx={dx}"), format!("time.end={time}")],
-    )?;
+    let dx = COLUMN_WIDTH / across as f64;
+    let mut overrides = vec![
+        format!("particles.dx={dx}"),
+        format!("time.end={}", length.time),
+    ];
+    overrides.extend(
+        variant
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .map(String::from),
+    );
+    let c = case::load(&path, &overrides)?;
+    let resident_before = resident_bytes();
     let mut sim = Simulation::from_case(&c).map_err(anyhow::Error::msg)?;
-    let (mut ppe, mut neighbours, mut iterations) = (0.0, 0.0, 0usize);
+    let mut stages = StageSeconds::default();
+    let mut iterations = 0usize;
     let started = Instant::now();
-    while sim.state.time < time * (1.0 - 1e-12) {
-        let remaining = time - sim.state.time;
-        let st = sim.step(remaining)?;
-        ppe += st.seconds.pressure;
-        neighbours += st.seconds.neighbours;
+    while sim.state.time < length.time * (1.0 - 1e-12)
+        && length.max_steps.is_none_or(|m| sim.state.step < m)
+    {
+        let st = sim.step(length.time - sim.state.time)?;
+        stages.add(&st.seconds);
         iterations += st.ppe.iterations;
     }
     let seconds = started.elapsed().as_secs_f64();
+    let resident_after = resident_bytes();
+    let frame = std::env::temp_dir().join(format!("isph-bench-{}.vtu", std::process::id()));
+    let frame_started = Instant::now();
+    vtu::write_particles(&frame, &sim.state.particles, &[])?;
+    let frame_seconds = frame_started.elapsed().as_secs_f64();
+    let _ = std::fs::remove_file(&frame);
     let s = &sim.state;
-    let steps = s.step;
+    let n = s.particles.len();
     Ok(BenchRow {
+        variant: variant.to_string(),
         particles_across: across,
-        particles: s.particles.len(),
-        steps,
+        particles: n,
+        steps: s.step,
+        simulated: s.time,
         seconds,
-        steps_per_s: steps as f64 / seconds,
-        particle_steps_per_s: (s.particles.len() as f64 * steps as f64) / seconds,
-        ppe_fraction: ppe / seconds,
-        neighbour_fraction: neighbours / seconds,
-        ppe_iterations_mean: iterations as f64 / steps.max(1) as f64,
+        stages,
+        ppe_iterations_mean: iterations as f64 / s.step.max(1) as f64,
+        frame_seconds,
+        bytes_per_particle: resident_before
+            .zip(resident_after)
+            .map(|(a, b)| b.saturating_sub(a) as f64 / n as f64),
     })
 }
 
-/// A Markdown table of dam-break runs at the given resolutions.
-pub fn dam_break_table(resolutions: &[usize], time: f64) -> Result<String> {
+/// Resident set size of this process in bytes, from /proc (Linux).
+fn resident_bytes() -> Option<u64> {
+    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
+    Some(pages * 4096)
+}
+
+/// Markdown tables of dam-break runs: every resolution with every variant (the first variant is
+/// the baseline of the ratio column), alternating variants at each resolution.
+pub fn dam_break_table(
+    resolutions: &[usize],
+    length: Length,
+    variants: &[String],
+) -> Result<String> {
+    let baseline = [String::new()];
+    let variants = if variants.is_empty() {
+        &baseline[..]
+    } else {
+        variants
+    };
     let mut s = format!(
-        "Dam break (a = 0.146 m), {time} s simulated, {} rayon threads\n\n| a/dx | particles | steps | wall s | steps/s | particle-steps/s | PPE share | neighbour share | PPE it/step |\n|---|---|---|---|---|---|---|---|---|\n",
+        "Dam break (column {COLUMN_WIDTH} m wide), {} s simulated{}, {} rayon threads\n\n",
+        length.time,
+        length
+            .max_steps
+            .map_or(String::new(), |m| format!(" or {m} steps")),
         rayon::current_num_threads()
     );
+    s += "| variant | a/dx | particles | steps | s/step | vs first | particle-steps/s | PPE it/step | neighbours | kernel sums | turbulence | viscous | PPE assembly, correction | PPE solve | shifting | frame s | bytes/particle |\n";
+    s += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for &n in resolutions {
-        let r = dam_break(n, time)?;
-        s += &format!(
-            "| {} | {} | {} | {:.2} | {:.1} | {:.3e} | {:.0} % | {:.0} % | {:.1} |\n",
-            r.particles_across,
-            r.particles,
-            r.steps,
-            r.seconds,
-            r.steps_per_s,
-            r.particle_steps_per_s,
-            100.0 * r.ppe_fraction,
-            100.0 * r.neighbour_fraction,
-            r.ppe_iterations_mean
-        );
+        let mut first: Option<f64> = None;
+        for v in variants {
+            let r = dam_break(n, length, v)?;
+            let per_step = r.seconds_per_step();
+            let ratio = per_step / *first.get_or_insert(per_step);
+            let share = |x: f64| format!("{:.0} %", 100.0 * x / r.seconds);
+            let st = &r.stages;
+            s += &format!(
+                "| {} | {} | {} | {} | {:.4} | {:.2} | {:.3e} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {:.3} | {} |\n",
+                if v.is_empty() { "case as is" } else { v },
+                r.particles_across,
+                r.particles,
+                r.steps,
+                per_step,
+                ratio,
+                r.particles as f64 * r.steps as f64 / r.seconds,
+                r.ppe_iterations_mean,
+                share(st.neighbours),
+                share(st.kernel_sums),
+                share(st.turbulence),
+                share(st.viscous),
+                share(st.pressure - st.ppe_solve),
+                share(st.ppe_solve),
+                share(st.shifting),
+                r.frame_seconds,
+                r.bytes_per_particle
+                    .map_or("—".to_string(), |b| format!("{b:.0}")),
+            );
+        }
     }
     Ok(s)
 }

@@ -79,12 +79,20 @@ enum Command {
     Report { dir: PathBuf },
     /// Time the dam break at several resolutions and print a Markdown table.
     Bench {
-        /// Particles across the water column (repeatable).
+        /// Particles across the water column (repeatable; 60, 176 and 556 give about 10⁴, 10⁵
+        /// and 10⁶ particles).
         #[arg(long = "resolution", default_values_t = [40usize, 80])]
         resolutions: Vec<usize>,
         /// Simulated time per run in s.
         #[arg(long, default_value_t = 0.1)]
         time: f64,
+        /// Stop each run after this many steps, if sooner.
+        #[arg(long)]
+        steps: Option<u64>,
+        /// A variant of the case as comma-separated `key=value` overrides (repeatable): each
+        /// resolution runs every variant in turn, the first the baseline of the ratio column.
+        #[arg(long = "variant")]
+        variants: Vec<String>,
     },
 }
 
@@ -266,8 +274,20 @@ fn real_main() -> Result<()> {
                 dir.display()
             ),
         },
-        Command::Bench { resolutions, time } => {
-            println!("{}", isph::bench::dam_break_table(&resolutions, time)?);
+        Command::Bench {
+            resolutions,
+            time,
+            steps,
+            variants,
+        } => {
+            let length = isph::bench::Length {
+                time,
+                max_steps: steps,
+            };
+            println!(
+                "{}",
+                isph::bench::dam_break_table(&resolutions, length, &variants)?
+            );
         }
     }
     Ok(())

@@ -121,6 +121,8 @@ pub struct Settings {
     pub density_relaxation: f64,
     /// Kernel-gradient correction L_i on (see `physics::gradient`).
     pub kernel_correction: bool,
+    /// Preconditioner of the PPE solve.
+    pub ppe_preconditioner: crate::linalg::Preconditioner,
     /// PPE relative tolerance and iteration cap.
     pub ppe_tolerance: f64,
     pub ppe_max_iterations: usize,

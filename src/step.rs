@@ -69,13 +69,51 @@ pub struct StepStats {
     pub seconds: StageSeconds,
 }
 
-/// Wall-clock seconds spent in a step and in its two heaviest stages.
+/// Wall-clock seconds spent in a step and in each of its stages; the stages sum to `total`
+/// up to the bookkeeping between them (escape checks, reordering, predictor, checks).
 #[derive(Clone, Copy, Debug, Default, serde::Serialize)]
 pub struct StageSeconds {
     pub total: f64,
+    /// Both neighbour-list rebuilds (at r* and, for shifting, at rⁿ⁺¹).
     pub neighbours: f64,
+    /// Free surface, gradient correction, strain rate, rheology and phase smoothing at r*.
+    pub kernel_sums: f64,
+    /// k-ε update and wall functions.
+    pub turbulence: f64,
+    /// Intermediate velocity, explicit or implicit.
+    pub viscous: f64,
     /// PPE assembly, solve and velocity correction.
     pub pressure: f64,
+    /// The BiCGSTAB solve alone (a part of `pressure`).
+    pub ppe_solve: f64,
+    /// Position update, ∇·r and ∇u at rⁿ⁺¹, shifting and its Taylor corrections.
+    pub shifting: f64,
+}
+
+impl StageSeconds {
+    /// Adds another step's times.
+    pub fn add(&mut self, o: &StageSeconds) {
+        self.total += o.total;
+        self.neighbours += o.neighbours;
+        self.kernel_sums += o.kernel_sums;
+        self.turbulence += o.turbulence;
+        self.viscous += o.viscous;
+        self.pressure += o.pressure;
+        self.ppe_solve += o.ppe_solve;
+        self.shifting += o.shifting;
+    }
+}
+
+/// Wall time since the last lap.
+struct Laps(Instant);
+
+impl Laps {
+    fn lap(&mut self) -> f64 {
+        let now = Instant::now();
+        let s = (now - self.0).as_secs_f64();
+        self.0 = now;
+        s
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -289,12 +327,13 @@ pub fn step<const D: usize>(
     walls::move_bodies(s, dt);
 
     // Kernel sums at r*: neighbours, free surface, gradient correction.
+    let mut seconds = StageSeconds::default();
+    let mut laps = Laps(Instant::now());
     let p = &mut s.particles;
-    let t0 = Instant::now();
     ws.neighbours
         .rebuild(&p.position, &p.kind, &s.kernel)
         .map_err(outside)?;
-    let mut neighbour_seconds = t0.elapsed().as_secs_f64();
+    seconds.neighbours = laps.lap();
     free_surface::detect(
         p,
         &ws.neighbours.pairs,
@@ -311,6 +350,7 @@ pub fn step<const D: usize>(
     // Rheology and phases: |D| (eqs. 17–19), µ(|D|) (§2.4), ρ̃ and µ̃ (eqs. 27–28).
     strain_rate::compute(s, &ws.neighbours.pairs, &mut ws.strain_tensor);
     phases::smooth(s, &ws.neighbours.pairs);
+    seconds.kernel_sums = laps.lap();
     // Turbulence (eqs. 12–14): ν_T of step n joins µ̃; k and ε advance; wall-function shear.
     let turbulence_iterations = turbulence::update(
         s,
@@ -324,6 +364,7 @@ pub fn step<const D: usize>(
         time,
         cause,
     })?;
+    seconds.turbulence = laps.lap();
 
     // Intermediate velocity (eq. 6), then projection (eqs. 7–9).
     let viscous = viscosity::predict(
@@ -343,7 +384,7 @@ pub fn step<const D: usize>(
         time,
         cause,
     })?;
-    let t0 = Instant::now();
+    seconds.viscous = laps.lap();
     let ppe = ws
         .ppe
         .project(
@@ -358,7 +399,8 @@ pub fn step<const D: usize>(
             time,
             cause,
         })?;
-    let ppe_seconds = t0.elapsed().as_secs_f64();
+    seconds.pressure = laps.lap();
+    seconds.ppe_solve = ppe.solve_seconds;
 
     walls::block_penetrating_velocities(s, &ws.neighbours.pairs);
 
@@ -375,11 +417,11 @@ pub fn step<const D: usize>(
     let mut max_shift_dx = 0.0;
     if s.settings.shifting_enabled {
         let p = &mut s.particles;
-        let t0 = Instant::now();
+        seconds.shifting = laps.lap();
         ws.neighbours
             .rebuild(&p.position, &p.kind, &s.kernel)
             .map_err(outside)?;
-        neighbour_seconds += t0.elapsed().as_secs_f64();
+        seconds.neighbours += laps.lap();
         let pairs = &ws.neighbours.pairs;
         let mut div = std::mem::take(&mut p.div_position);
         free_surface::divergence_of_position(p, pairs, &mut div);
@@ -398,6 +440,7 @@ pub fn step<const D: usize>(
             shifting::apply(s, pairs, &ws.velocity_gradient, dt, &mut ws.shifts).max_shift_dx;
         turbulence::shift(s, pairs, &ws.correction, &ws.shifts);
     }
+    seconds.shifting += laps.lap();
 
     check_finite(s)?;
     check_energy(s, kinetic_energy(s, &ws.velocity_old))?;
@@ -414,8 +457,7 @@ pub fn step<const D: usize>(
         pairs: ws.neighbours.pairs.pair_count(),
         seconds: StageSeconds {
             total: started.elapsed().as_secs_f64(),
-            neighbours: neighbour_seconds,
-            pressure: ppe_seconds,
+            ..seconds
         },
     })
 }

@@ -263,6 +263,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         ppe_tolerance: case.solver.tolerance,
         density_relaxation: case.solver.density_relaxation,
         kernel_correction: case.solver.kernel_correction,
+        ppe_preconditioner: case.solver.preconditioner,
         ppe_max_iterations: case.solver.max_iterations,
         cfl: t.cfl,
         viscous_number: t.viscous_number,

@@ -116,6 +116,9 @@ pub struct SolverSettings {
     /// Xenakis et al. (2017) use.
     #[serde(default = "defaults::yes")]
     pub kernel_correction: bool,
+    /// Preconditioner of the PPE's BiCGSTAB: `jacobi` or `amg` (smoothed-aggregation multigrid).
+    #[serde(default)]
+    pub preconditioner: crate::linalg::Preconditioner,
 }
 
 impl Default for SolverSettings {
@@ -125,6 +128,7 @@ impl Default for SolverSettings {
             max_iterations: defaults::max_iterations(),
             density_relaxation: 0.0,
             kernel_correction: true,
+            preconditioner: Default::default(),
         }
     }
 }

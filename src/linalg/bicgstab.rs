@@ -1,6 +1,7 @@
-//! BiCGSTAB (van der Vorst 1992) with a Jacobi preconditioner, right-preconditioned so that the
-//! residual tested is the true residual ‖b − A x‖.
+//! BiCGSTAB (van der Vorst 1992), right-preconditioned (Jacobi or one multigrid V-cycle) so that
+//! the residual tested is the true residual ‖b − A x‖.
 
+use super::amg::Amg;
 use super::csr::CsrMatrix;
 use super::vectors::{dot, norm};
 use rayon::prelude::*;
@@ -33,9 +34,23 @@ pub enum SolveError {
     ZeroDiagonal { row: usize },
 }
 
+/// The preconditioner M of a solve.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preconditioner {
+    /// M = diag(A): cheapest per iteration; iterations grow like 1/dx.
+    #[default]
+    Jacobi,
+    /// M⁻¹ = one smoothed-aggregation V-cycle (`amg`), rebuilt for every matrix: dearer per
+    /// iteration, iterations nearly independent of the resolution.
+    Amg,
+}
+
 /// Work vectors kept between solves so the time loop does not allocate.
 #[derive(Default, Debug)]
 pub struct BiCgStab {
+    pub preconditioner: Preconditioner,
+    amg: Option<Amg>,
     r: Vec<f64>,
     r_hat: Vec<f64>,
     p: Vec<f64>,
@@ -83,6 +98,10 @@ impl BiCgStab {
             return Err(SolveError::ZeroDiagonal { row });
         }
         self.inv_diag.par_iter_mut().for_each(|d| *d = 1.0 / *d);
+        self.amg = match self.preconditioner {
+            Preconditioner::Jacobi => None,
+            Preconditioner::Amg => Some(Amg::new(a)),
+        };
 
         let b_norm = norm(b);
         if b_norm == 0.0 {
@@ -129,11 +148,7 @@ impl BiCgStab {
                 .zip(&self.v)
                 .for_each(|((p, r), v)| *p = r + beta * (*p - omega * v));
             // y = M⁻¹ p; v = A y
-            self.y
-                .par_iter_mut()
-                .zip(&self.p)
-                .zip(&self.inv_diag)
-                .for_each(|((y, p), d)| *y = p * d);
+            precondition(&mut self.amg, &self.inv_diag, a, &self.p, &mut self.y);
             a.mul(&self.y, &mut self.v);
             let rv = dot(&self.r_hat, &self.v);
             if rv == 0.0 {
@@ -159,11 +174,7 @@ impl BiCgStab {
                 });
             }
             // z = M⁻¹ s; t = A z
-            self.z
-                .par_iter_mut()
-                .zip(&self.s)
-                .zip(&self.inv_diag)
-                .for_each(|((z, s), d)| *z = s * d);
+            precondition(&mut self.amg, &self.inv_diag, a, &self.s, &mut self.z);
             a.mul(&self.z, &mut self.t);
             let tt = dot(&self.t, &self.t);
             omega = if tt > 0.0 {
@@ -203,6 +214,18 @@ impl BiCgStab {
             relative_residual: res,
             tolerance,
         })
+    }
+}
+
+/// z = M⁻¹ r: the V-cycle when a hierarchy was built, else Jacobi.
+fn precondition(amg: &mut Option<Amg>, inv_diag: &[f64], a: &CsrMatrix, r: &[f64], z: &mut [f64]) {
+    match amg {
+        Some(h) => h.apply(a, r, z),
+        None => z
+            .par_iter_mut()
+            .zip(r)
+            .zip(inv_diag)
+            .for_each(|((z, r), d)| *z = r * d),
     }
 }
 
@@ -276,37 +299,7 @@ mod breakdown_tests {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// 2D five-point Laplacian with Dirichlet boundaries, plus an asymmetric perturbation.
-    fn laplacian(m: usize, skew: f64) -> CsrMatrix {
-        let n = m * m;
-        let mut a = CsrMatrix {
-            row_start: vec![0],
-            ..Default::default()
-        };
-        for r in 0..n {
-            let (i, j) = (r % m, r / m);
-            let mut push = |c: usize, v: f64| {
-                a.col.push(c as u32);
-                a.val.push(v);
-            };
-            if j > 0 {
-                push(r - m, -1.0);
-            }
-            if i > 0 {
-                push(r - 1, -1.0 - skew);
-            }
-            push(r, 4.0);
-            if i + 1 < m {
-                push(r + 1, -1.0 + skew);
-            }
-            if j + 1 < m {
-                push(r + m, -1.0);
-            }
-            a.row_start.push(a.col.len() as u32);
-        }
-        a
-    }
+    use crate::linalg::test_matrices::laplacian;
 
     #[test]
     fn solves_a_nonsymmetric_poisson_problem_to_tolerance() {
@@ -330,6 +323,59 @@ mod tests {
             .solve(&a, &b, &mut x, 1e-8, 1000)
             .unwrap();
         assert_eq!(rep2.iterations, 0);
+    }
+
+    fn iterations(m: usize, preconditioner: Preconditioner) -> usize {
+        let a = laplacian(m, 0.1);
+        let n = m * m;
+        let b: Vec<f64> = (0..n)
+            .map(|k| ((k * 7919) % 101) as f64 / 101.0 - 0.5)
+            .collect();
+        let mut x = vec![0.0; n];
+        let mut solver = BiCgStab {
+            preconditioner,
+            ..Default::default()
+        };
+        let rep = solver.solve(&a, &b, &mut x, 1e-8, 5000).unwrap();
+        let mut r = vec![0.0; n];
+        a.mul(&x, &mut r);
+        let true_res = r
+            .iter()
+            .zip(&b)
+            .map(|(r, b)| (r - b).powi(2))
+            .sum::<f64>()
+            .sqrt()
+            / b.iter().map(|b| b * b).sum::<f64>().sqrt();
+        assert!(
+            true_res <= 1e-8,
+            "{preconditioner:?}: true residual {true_res}"
+        );
+        rep.iterations
+    }
+
+    #[test]
+    fn multigrid_iterations_barely_grow_with_the_problem_size() {
+        let (jacobi_small, jacobi_large) = (
+            iterations(40, Preconditioner::Jacobi),
+            iterations(160, Preconditioner::Jacobi),
+        );
+        let (amg_small, amg_large) = (
+            iterations(40, Preconditioner::Amg),
+            iterations(160, Preconditioner::Amg),
+        );
+        // 16× the unknowns: Jacobi's count grows 2–4× (1/dx asymptotically), the V-cycle's far less.
+        assert!(
+            jacobi_large > 2 * jacobi_small,
+            "{jacobi_small} → {jacobi_large}"
+        );
+        assert!(
+            2 * amg_large <= 3 * amg_small.max(4),
+            "{amg_small} → {amg_large}"
+        );
+        assert!(
+            amg_large * 5 < jacobi_large,
+            "{amg_large} vs {jacobi_large}"
+        );
     }
 
     #[test]

@@ -121,6 +121,84 @@ impl CsrMatrix {
             });
     }
 
+    /// Aᵀ, for a matrix with `cols` columns.
+    pub fn transpose(&self, cols: usize) -> CsrMatrix {
+        let mut row_start = vec![0u32; cols + 1];
+        for &c in &self.col {
+            row_start[c as usize + 1] += 1;
+        }
+        for c in 0..cols {
+            row_start[c + 1] += row_start[c];
+        }
+        let mut next: Vec<u32> = row_start[..cols].to_vec();
+        let mut col = vec![0u32; self.nnz()];
+        let mut val = vec![0.0; self.nnz()];
+        for r in 0..self.rows() {
+            for k in self.row_start[r] as usize..self.row_start[r + 1] as usize {
+                let slot = &mut next[self.col[k] as usize];
+                col[*slot as usize] = r as u32;
+                val[*slot as usize] = self.val[k];
+                *slot += 1;
+            }
+        }
+        CsrMatrix {
+            row_start,
+            col,
+            val,
+        }
+    }
+
+    /// A B, rows in parallel, for B with `b_cols` columns. Each row is accumulated densely in a
+    /// per-thread buffer, in a fixed order, so the result does not depend on the thread count.
+    pub fn product(&self, b: &CsrMatrix, b_cols: usize) -> CsrMatrix {
+        let rows: Vec<Vec<(u32, f64)>> = (0..self.rows())
+            .into_par_iter()
+            .with_min_len(256)
+            .map_init(
+                || (vec![0.0; b_cols], vec![false; b_cols], Vec::<u32>::new()),
+                |(acc, seen, touched), r| {
+                    for k in self.row_start[r] as usize..self.row_start[r + 1] as usize {
+                        let (j, a) = (self.col[k] as usize, self.val[k]);
+                        for m in b.row_start[j] as usize..b.row_start[j + 1] as usize {
+                            let c = b.col[m] as usize;
+                            if !seen[c] {
+                                seen[c] = true;
+                                touched.push(c as u32);
+                            }
+                            acc[c] += a * b.val[m];
+                        }
+                    }
+                    touched.sort_unstable();
+                    let row = touched
+                        .iter()
+                        .map(|&c| {
+                            let c = c as usize;
+                            let v = acc[c];
+                            acc[c] = 0.0;
+                            seen[c] = false;
+                            (c as u32, v)
+                        })
+                        .collect();
+                    touched.clear();
+                    row
+                },
+            )
+            .collect();
+        let mut m = CsrMatrix {
+            row_start: Vec::with_capacity(rows.len() + 1),
+            ..Default::default()
+        };
+        m.row_start.push(0);
+        for row in &rows {
+            for &(c, v) in row {
+                m.col.push(c);
+                m.val.push(v);
+            }
+            m.row_start.push(m.col.len() as u32);
+        }
+        m
+    }
+
     /// Builds a matrix from dense rows (tests and small examples).
     pub fn from_dense(rows: &[Vec<f64>]) -> Self {
         let mut m = CsrMatrix {
@@ -156,5 +234,23 @@ mod tests {
         assert_eq!(y, vec![0.0, 9.0, 1.0]);
         assert_eq!(m.diagonal(), vec![2.0, 3.0, 0.0]);
         assert_eq!(m.nnz(), 5);
+    }
+
+    #[test]
+    fn transpose_and_product_match_dense_arithmetic() {
+        let a = CsrMatrix::from_dense(&[vec![2.0, -1.0, 0.0], vec![0.0, 3.0, 1.0]]);
+        let b = CsrMatrix::from_dense(&[vec![1.0, 0.0], vec![4.0, -2.0], vec![0.0, 5.0]]);
+        let t = a.transpose(3);
+        assert_eq!(t.rows(), 3);
+        let mut y = vec![0.0; 3];
+        t.mul(&[1.0, 2.0], &mut y);
+        assert_eq!(y, vec![2.0, 5.0, 2.0]);
+        // A B = [[-2, 2], [12, -1]]
+        let c = a.product(&b, 2);
+        let mut z = vec![0.0; 2];
+        c.mul(&[1.0, 0.0], &mut z);
+        assert_eq!(z, vec![-2.0, 12.0]);
+        c.mul(&[0.0, 1.0], &mut z);
+        assert_eq!(z, vec![2.0, -1.0]);
     }
 }

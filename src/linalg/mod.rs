@@ -1,9 +1,12 @@
 //! Sparse linear algebra for the pressure Poisson equation: a CSR matrix, deterministic
-//! parallel vector kernels, and a preconditioned BiCGSTAB.
+//! parallel vector kernels, a smoothed-aggregation multigrid and a preconditioned BiCGSTAB.
 
+pub mod amg;
 pub mod bicgstab;
 pub mod csr;
+#[cfg(test)]
+pub mod test_matrices;
 pub mod vectors;
 
-pub use bicgstab::{BiCgStab, SolveError, SolveReport};
+pub use bicgstab::{BiCgStab, Preconditioner, SolveError, SolveReport};
 pub use csr::CsrMatrix;

@@ -57,6 +57,9 @@ pub struct PpeStats {
     /// True when no Dirichlet row existed (closed or periodic flow; see
     /// `regularise_pure_neumann`).
     pub pure_neumann: bool,
+    /// Wall-clock seconds of the BiCGSTAB solve (its preconditioner's setup included); the rest
+    /// of `project` is assembly and velocity correction.
+    pub solve_seconds: f64,
 }
 
 /// Kernel volume fraction V_i W(0) + Σ_j V_j W_ij over filled neighbours: 1 on an undisturbed
@@ -451,6 +454,8 @@ impl<const D: usize> Ppe<D> {
                 p.pressure[self.particle_of_row[r] as usize]
             };
         }
+        let solve_started = std::time::Instant::now();
+        self.solver.preconditioner = s.settings.ppe_preconditioner;
         let SolveReport {
             iterations,
             relative_residual,
@@ -461,6 +466,7 @@ impl<const D: usize> Ppe<D> {
             s.settings.ppe_tolerance,
             s.settings.ppe_max_iterations,
         )?;
+        let solve_seconds = solve_started.elapsed().as_secs_f64();
 
         if pure_neumann {
             // Report the level-free pressure with zero mean over the fluid.
@@ -478,6 +484,7 @@ impl<const D: usize> Ppe<D> {
             relative_residual,
             unknowns: rows,
             pure_neumann,
+            solve_seconds,
         })
     }
 
