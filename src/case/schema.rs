@@ -117,7 +117,7 @@ pub struct SolverSettings {
     #[serde(default = "defaults::yes")]
     pub kernel_correction: bool,
     /// Preconditioner of the PPE's BiCGSTAB: `jacobi` or `amg` (smoothed-aggregation multigrid).
-    #[serde(default)]
+    #[serde(default = "defaults::ppe_preconditioner")]
     pub preconditioner: crate::linalg::Preconditioner,
 }
 
@@ -128,7 +128,7 @@ impl Default for SolverSettings {
             max_iterations: defaults::max_iterations(),
             density_relaxation: 0.0,
             kernel_correction: true,
-            preconditioner: Default::default(),
+            preconditioner: defaults::ppe_preconditioner(),
         }
     }
 }
@@ -589,6 +589,9 @@ pub mod defaults {
     }
     pub fn tolerance() -> f64 {
         1e-6
+    }
+    pub fn ppe_preconditioner() -> crate::linalg::Preconditioner {
+        crate::linalg::Preconditioner::Amg
     }
     pub fn max_iterations() -> usize {
         4000

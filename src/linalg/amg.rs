@@ -85,7 +85,7 @@ impl Amg {
                     residual: vec![0.0; n],
                 };
             }
-            let prolong = smoothed_prolongation(a_l, &inv_diag, omega, &aggregate);
+            let prolong = smoothed_prolongation(a_l, &inv_diag, omega, &aggregate, count);
             let restrict = prolong.transpose(count);
             let coarse = restrict.product(&a_l.product(&prolong, count), count);
             levels.push(Level {
@@ -258,22 +258,20 @@ fn smoothed_prolongation(
     inv_diag: &[f64],
     omega: f64,
     aggregate: &[u32],
+    count: usize,
 ) -> CsrMatrix {
-    let mut p = CsrMatrix::default();
-    let mut unused: Vec<()> = Vec::new();
-    p.assemble(a.rows(), &mut unused, |r, entries| {
+    CsrMatrix::from_rows(a.rows(), count, |r, row| {
         if aggregate[r] != u32::MAX {
-            entries.push((aggregate[r], 1.0));
+            row.add(aggregate[r], 1.0);
         }
         let (s, e) = (a.row_start[r] as usize, a.row_start[r + 1] as usize);
         for k in s..e {
             let c = a.col[k] as usize;
             if aggregate[c] != u32::MAX {
-                entries.push((aggregate[c], -omega * inv_diag[r] * a.val[k]));
+                row.add(aggregate[c], -omega * inv_diag[r] * a.val[k]);
             }
         }
-    });
-    p
+    })
 }
 
 impl Coarsest {

@@ -148,53 +148,57 @@ impl CsrMatrix {
         }
     }
 
-    /// A B, rows in parallel, for B with `b_cols` columns. Each row is accumulated densely in a
-    /// per-thread buffer, in a fixed order, so the result does not depend on the thread count.
+    /// A B, for B with `b_cols` columns.
     pub fn product(&self, b: &CsrMatrix, b_cols: usize) -> CsrMatrix {
-        let rows: Vec<Vec<(u32, f64)>> = (0..self.rows())
+        CsrMatrix::from_rows(self.rows(), b_cols, |r, row| {
+            for k in self.row_start[r] as usize..self.row_start[r + 1] as usize {
+                let (j, a) = (self.col[k] as usize, self.val[k]);
+                for m in b.row_start[j] as usize..b.row_start[j + 1] as usize {
+                    row.add(b.col[m], a * b.val[m]);
+                }
+            }
+        })
+    }
+
+    /// Builds a matrix with `cols` columns row by row, in one pass: `build_row(r, row)` adds the
+    /// entries of row r (repeats summed). Rows are built in parallel, in a few chunks per thread,
+    /// each with its own dense accumulator; every row's sum runs in the order its builder adds,
+    /// so the result does not depend on the thread count.
+    pub fn from_rows<F>(rows: usize, cols: usize, build_row: F) -> CsrMatrix
+    where
+        F: Fn(usize, &mut RowAccumulator) + Sync,
+    {
+        let chunks = (8 * rayon::current_num_threads()).min(rows.max(1));
+        let chunk = rows.div_ceil(chunks).max(1);
+        let pieces: Vec<(Vec<u32>, Vec<u32>, Vec<f64>)> = (0..rows.div_ceil(chunk))
             .into_par_iter()
-            .with_min_len(256)
-            .map_init(
-                || (vec![0.0; b_cols], vec![false; b_cols], Vec::<u32>::new()),
-                |(acc, seen, touched), r| {
-                    for k in self.row_start[r] as usize..self.row_start[r + 1] as usize {
-                        let (j, a) = (self.col[k] as usize, self.val[k]);
-                        for m in b.row_start[j] as usize..b.row_start[j + 1] as usize {
-                            let c = b.col[m] as usize;
-                            if !seen[c] {
-                                seen[c] = true;
-                                touched.push(c as u32);
-                            }
-                            acc[c] += a * b.val[m];
-                        }
-                    }
-                    touched.sort_unstable();
-                    let row = touched
-                        .iter()
-                        .map(|&c| {
-                            let c = c as usize;
-                            let v = acc[c];
-                            acc[c] = 0.0;
-                            seen[c] = false;
-                            (c as u32, v)
-                        })
-                        .collect();
-                    touched.clear();
-                    row
-                },
-            )
+            .map(|c| {
+                let mut acc = RowAccumulator::new(cols);
+                let (mut lengths, mut col, mut val) = (Vec::new(), Vec::new(), Vec::new());
+                for r in c * chunk..((c + 1) * chunk).min(rows) {
+                    build_row(r, &mut acc);
+                    let before = col.len();
+                    acc.drain_into(&mut col, &mut val);
+                    lengths.push((col.len() - before) as u32);
+                }
+                (lengths, col, val)
+            })
             .collect();
+        let nnz: usize = pieces.iter().map(|p| p.1.len()).sum();
         let mut m = CsrMatrix {
-            row_start: Vec::with_capacity(rows.len() + 1),
-            ..Default::default()
+            row_start: Vec::with_capacity(rows + 1),
+            col: Vec::with_capacity(nnz),
+            val: Vec::with_capacity(nnz),
         };
         m.row_start.push(0);
-        for row in &rows {
-            for &(c, v) in row {
-                m.col.push(c);
-                m.val.push(v);
+        let mut total = 0u32;
+        for (lengths, col, val) in pieces {
+            for l in lengths {
+                total += l;
+                m.row_start.push(total);
             }
-            m.row_start.push(m.col.len() as u32);
+            m.col.extend_from_slice(&col);
+            m.val.extend_from_slice(&val);
         }
         m
     }
@@ -215,6 +219,47 @@ impl CsrMatrix {
             m.row_start.push(m.col.len() as u32);
         }
         m
+    }
+}
+
+/// One row under construction: a dense accumulator over the columns with the list of those
+/// touched, so that building a row costs its entries, not the matrix width.
+pub struct RowAccumulator {
+    value: Vec<f64>,
+    seen: Vec<bool>,
+    touched: Vec<u32>,
+}
+
+impl RowAccumulator {
+    fn new(cols: usize) -> Self {
+        Self {
+            value: vec![0.0; cols],
+            seen: vec![false; cols],
+            touched: Vec::new(),
+        }
+    }
+
+    /// Adds v to the entry in column c.
+    pub fn add(&mut self, c: u32, v: f64) {
+        let k = c as usize;
+        if !self.seen[k] {
+            self.seen[k] = true;
+            self.touched.push(c);
+        }
+        self.value[k] += v;
+    }
+
+    /// Appends the row's entries in column order and clears it.
+    fn drain_into(&mut self, col: &mut Vec<u32>, val: &mut Vec<f64>) {
+        self.touched.sort_unstable();
+        for &c in &self.touched {
+            let k = c as usize;
+            col.push(c);
+            val.push(self.value[k]);
+            self.value[k] = 0.0;
+            self.seen[k] = false;
+        }
+        self.touched.clear();
     }
 }
 
