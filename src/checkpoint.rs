@@ -362,7 +362,12 @@ mod tests {
     fn the_run_loop_bookkeeping_json_keeps_every_time_bit_for_bit() {
         // serde_json's default float parser may miss by an ulp (this value came back as
         // ...576e-1 and shifted a restarted run's frame time); `float_roundtrip` parses exactly.
-        for x in [0.10063320858569577_f64, 1.0 / 3.0, 2.513552949040492e-1, 5e-324] {
+        for x in [
+            0.10063320858569577_f64,
+            1.0 / 3.0,
+            2.513552949040492e-1,
+            5e-324,
+        ] {
             let back: f64 = serde_json::from_str(&serde_json::to_string(&x).unwrap()).unwrap();
             assert_eq!(back.to_bits(), x.to_bits(), "{x:e}");
         }
