@@ -7,6 +7,17 @@ pub struct CsrMatrix {
     pub row_start: Vec<u32>,
     pub col: Vec<u32>,
     pub val: Vec<f64>,
+    /// Per-chunk buffers of `assemble`, kept so that reassembly does not allocate.
+    chunks: Vec<RowChunk>,
+}
+
+/// Rows of one chunk under assembly.
+#[derive(Clone, Debug, Default)]
+struct RowChunk {
+    lengths: Vec<u32>,
+    col: Vec<u32>,
+    val: Vec<f64>,
+    entries: Vec<(u32, f64)>,
 }
 
 impl CsrMatrix {
@@ -51,74 +62,65 @@ impl CsrMatrix {
         });
     }
 
-    /// Rebuilds the matrix row by row in parallel, reusing its allocations. `build_row(r, entries)`
-    /// pushes the (column, value) entries of row r, in any order and with repeats (summed here),
-    /// and returns the row's right-hand side. Two passes (count, then fill) keep it allocation-free
-    /// beyond the per-thread entry buffers.
+    /// Rebuilds the matrix row by row in parallel. `build_row(r, entries)` pushes the
+    /// (column, value) entries of row r, in any order and with repeats (summed here), and returns
+    /// the row's right-hand side. One pass: rows are built once, in a few chunks per thread, each
+    /// into its own buffers (kept in `chunks` between calls), then copied into place.
     pub fn assemble<R, F>(&mut self, rows: usize, rhs: &mut Vec<R>, build_row: F)
     where
         R: Send + Clone + Default,
         F: Fn(usize, &mut Vec<(u32, f64)>) -> R + Sync,
     {
-        let row = |r: usize, e: &mut Vec<(u32, f64)>| {
-            e.clear();
-            let b = build_row(r, e);
-            e.sort_unstable_by_key(|x| x.0);
-            let mut merged = 0;
-            for k in 0..e.len() {
-                if merged > 0 && e[merged - 1].0 == e[k].0 {
-                    e[merged - 1].1 += e[k].1;
-                } else {
-                    e[merged] = e[k];
-                    merged += 1;
-                }
-            }
-            e.truncate(merged);
-            b
-        };
-        let counts: Vec<u32> = (0..rows)
-            .into_par_iter()
-            .with_min_len(256)
-            .map_init(Vec::new, |e, r| {
-                row(r, e);
-                e.len() as u32
-            })
-            .collect();
-        self.row_start.clear();
-        self.row_start.push(0);
-        let mut total = 0u32;
-        for c in &counts {
-            total += c;
-            self.row_start.push(total);
-        }
-        self.col.resize(total as usize, 0);
-        self.val.resize(total as usize, 0.0);
+        let chunk = rows
+            .div_ceil(8 * rayon::current_num_threads())
+            .clamp(256, usize::MAX);
+        let count = rows.div_ceil(chunk);
+        self.chunks.resize_with(count, Default::default);
         rhs.clear();
         rhs.resize(rows, R::default());
-        let mut col_chunks: Vec<&mut [u32]> = Vec::with_capacity(rows);
-        let mut val_chunks: Vec<&mut [f64]> = Vec::with_capacity(rows);
-        let (mut cols, mut vals) = (&mut self.col[..], &mut self.val[..]);
-        for &c in &counts {
-            let (a, b) = cols.split_at_mut(c as usize);
-            col_chunks.push(a);
-            cols = b;
-            let (a, b) = vals.split_at_mut(c as usize);
-            val_chunks.push(a);
-            vals = b;
-        }
-        col_chunks
-            .into_par_iter()
-            .zip(val_chunks)
-            .zip(rhs.par_iter_mut())
+        self.chunks
+            .par_iter_mut()
+            .zip(rhs.par_chunks_mut(chunk))
             .enumerate()
-            .with_min_len(256)
-            .for_each_init(Vec::new, |e, (r, ((cols, vals), b))| {
-                *b = row(r, e);
-                for (slot, &(c, v)) in e.iter().enumerate() {
-                    cols[slot] = c;
-                    vals[slot] = v;
+            .for_each(|(c, (buffer, rhs))| {
+                let RowChunk {
+                    lengths,
+                    col,
+                    val,
+                    entries: e,
+                } = buffer;
+                lengths.clear();
+                col.clear();
+                val.clear();
+                for (k, b) in rhs.iter_mut().enumerate() {
+                    e.clear();
+                    *b = build_row(c * chunk + k, e);
+                    e.sort_unstable_by_key(|x| x.0);
+                    let before = col.len();
+                    for &(column, v) in e.iter() {
+                        if col.len() > before && col[col.len() - 1] == column {
+                            *val.last_mut().expect("an entry was pushed") += v;
+                        } else {
+                            col.push(column);
+                            val.push(v);
+                        }
+                    }
+                    lengths.push((col.len() - before) as u32);
                 }
             });
+        self.row_start.clear();
+        self.row_start.push(0);
+        self.col.clear();
+        self.val.clear();
+        let mut total = 0u32;
+        for buffer in &self.chunks[..count] {
+            for &l in &buffer.lengths {
+                total += l;
+                self.row_start.push(total);
+            }
+            self.col.extend_from_slice(&buffer.col);
+            self.val.extend_from_slice(&buffer.val);
+        }
     }
 
     /// Aᵀ, for a matrix with `cols` columns.
@@ -145,6 +147,7 @@ impl CsrMatrix {
             row_start,
             col,
             val,
+            chunks: Vec::new(),
         }
     }
 
@@ -189,6 +192,7 @@ impl CsrMatrix {
             row_start: Vec::with_capacity(rows + 1),
             col: Vec::with_capacity(nnz),
             val: Vec::with_capacity(nnz),
+            chunks: Vec::new(),
         };
         m.row_start.push(0);
         let mut total = 0u32;
@@ -279,6 +283,33 @@ mod tests {
         assert_eq!(y, vec![0.0, 9.0, 1.0]);
         assert_eq!(m.diagonal(), vec![2.0, 3.0, 0.0]);
         assert_eq!(m.nnz(), 5);
+    }
+
+    #[test]
+    fn assembly_sums_repeats_sorts_columns_and_can_shrink() {
+        let mut m = CsrMatrix::default();
+        let mut rhs: Vec<f64> = Vec::new();
+        for rows in [3000, 700] {
+            // Row r: 2 at (r + 1) mod rows pushed twice, 1 at r, in unsorted order.
+            m.assemble(rows, &mut rhs, |r, e| {
+                let next = ((r + 1) % rows) as u32;
+                e.push((next, 1.0));
+                e.push((r as u32, 1.0));
+                e.push((next, 1.0));
+                r as f64
+            });
+            assert_eq!(m.rows(), rows);
+            assert_eq!(m.nnz(), 2 * rows);
+            let mut y = vec![0.0; rows];
+            let x: Vec<f64> = (0..rows).map(|k| k as f64).collect();
+            m.mul(&x, &mut y);
+            for r in 0..rows {
+                assert_eq!(y[r], r as f64 + 2.0 * ((r + 1) % rows) as f64);
+                let cols = &m.col[m.row_start[r] as usize..m.row_start[r + 1] as usize];
+                assert!(cols.windows(2).all(|w| w[0] < w[1]), "row {r}: {cols:?}");
+                assert_eq!(rhs[r], r as f64);
+            }
+        }
     }
 
     #[test]

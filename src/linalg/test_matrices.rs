@@ -5,10 +5,8 @@ use super::csr::CsrMatrix;
 /// 2D five-point Laplacian with Dirichlet boundaries, plus an asymmetric perturbation.
 pub fn laplacian(m: usize, skew: f64) -> CsrMatrix {
     let n = m * m;
-    let mut a = CsrMatrix {
-        row_start: vec![0],
-        ..Default::default()
-    };
+    let mut a = CsrMatrix::default();
+    a.row_start.push(0);
     for r in 0..n {
         let (i, j) = (r % m, r / m);
         let mut push = |c: usize, v: f64| {
