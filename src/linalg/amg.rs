@@ -13,6 +13,8 @@ use rayon::prelude::*;
 
 /// Strength threshold θ of a coupling.
 const STRENGTH: f64 = 0.08;
+/// Prolongation entries below this fraction of their row's largest are dropped.
+const TRUNCATION: f64 = 0.2;
 /// At or below this many unknowns the level is solved directly.
 const COARSEST: usize = 300;
 /// Levels at most (the coarsest included).
@@ -260,7 +262,7 @@ fn smoothed_prolongation(
     aggregate: &[u32],
     count: usize,
 ) -> CsrMatrix {
-    CsrMatrix::from_rows(a.rows(), count, |r, row| {
+    let p = CsrMatrix::from_rows(a.rows(), count, |r, row| {
         if aggregate[r] != u32::MAX {
             row.add(aggregate[r], 1.0);
         }
@@ -271,7 +273,32 @@ fn smoothed_prolongation(
                 row.add(aggregate[c], -omega * inv_diag[r] * a.val[k]);
             }
         }
-    })
+    });
+    truncated(&p, TRUNCATION)
+}
+
+/// P with the entries below `fraction` of their row's largest dropped and the rest scaled to
+/// keep the row sum (so constants are still interpolated exactly): far fewer entries in P and
+/// in the coarse operators PᵀAP, for little loss in the cycle.
+fn truncated(p: &CsrMatrix, fraction: f64) -> CsrMatrix {
+    let mut out = CsrMatrix::default();
+    out.row_start.push(0);
+    for r in 0..p.rows() {
+        let (s, e) = (p.row_start[r] as usize, p.row_start[r + 1] as usize);
+        let vals = &p.val[s..e];
+        let largest = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let total: f64 = vals.iter().sum();
+        let kept: f64 = vals.iter().filter(|v| v.abs() >= fraction * largest).sum();
+        let scale = if kept != 0.0 { total / kept } else { 1.0 };
+        for k in s..e {
+            if p.val[k].abs() >= fraction * largest {
+                out.col.push(p.col[k]);
+                out.val.push(p.val[k] * scale);
+            }
+        }
+        out.row_start.push(out.col.len() as u32);
+    }
+    out
 }
 
 impl Coarsest {
