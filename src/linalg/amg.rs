@@ -14,7 +14,7 @@ use rayon::prelude::*;
 /// Strength threshold θ of a coupling.
 const STRENGTH: f64 = 0.08;
 /// Prolongation entries below this fraction of their row's largest are dropped.
-const TRUNCATION: f64 = 0.2;
+const TRUNCATION: f64 = 0.15;
 /// At or below this many unknowns the level is solved directly.
 const COARSEST: usize = 300;
 /// Levels at most (the coarsest included).
