@@ -364,3 +364,47 @@ fn a_closed_pipe_ends_the_output_quietly() {
     child.wait().unwrap();
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn bench_times_variants_side_by_side_and_rejects_a_bad_one() {
+    let o = isph(&[
+        "bench",
+        "--resolution",
+        "10",
+        "--time",
+        "0.05",
+        "--steps",
+        "3",
+        "--variant",
+        "solver.preconditioner=jacobi",
+        "--variant",
+        "solver.preconditioner=amg",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let rows: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("| solver."))
+        .collect();
+    assert_eq!(rows.len(), 2, "{text}");
+    // The baseline's ratio is 1; every run stopped after 3 steps; the multigrid needs fewer
+    // PPE iterations than Jacobi.
+    let cells =
+        |row: &str| -> Vec<String> { row.split('|').map(|c| c.trim().to_string()).collect() };
+    let (jacobi, amg) = (cells(rows[0]), cells(rows[1]));
+    assert_eq!(jacobi[6], "1.00");
+    assert_eq!(jacobi[4], "3");
+    assert_eq!(amg[4], "3");
+    let iterations = |c: &[String]| c[8].parse::<f64>().unwrap();
+    assert!(iterations(&amg) < iterations(&jacobi), "{text}");
+
+    let o = isph(&[
+        "bench",
+        "--resolution",
+        "10",
+        "--variant",
+        "solver.preconditioner=ilu",
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("preconditioner"), "{}", stderr(&o));
+}
