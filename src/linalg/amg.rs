@@ -5,8 +5,10 @@
 //!
 //! Setup per matrix: strong couplings |a_ij| > θ √|a_ii a_jj|; aggregates grown greedily in row
 //! order (particles are in cell order, so aggregates are compact in space); tentative
-//! prolongation P₀ = aggregate indicator, smoothed once, P = (I − ω D⁻¹A) P₀; coarse operator
-//! PᵀAP. Coarsening stops at `COARSEST` unknowns, solved by dense LU.
+//! prolongation P₀ = aggregate indicator, smoothed once, P = (I − ω D⁻¹A) P₀, then truncated
+//! (small entries dropped, row sums kept) so the coarse operators PᵀAP stay sparse. Coarsening
+//! stops at `COARSEST` unknowns, solved by dense LU (or, if coarsening stalls above that, by
+//! Jacobi sweeps).
 
 use super::csr::CsrMatrix;
 use rayon::prelude::*;
@@ -386,6 +388,32 @@ mod tests {
         assert!(*sizes.last().unwrap() <= COARSEST, "{sizes:?}");
         for w in sizes.windows(2) {
             assert!(w[1] * 3 < w[0], "coarsening too slow: {sizes:?}");
+        }
+    }
+
+    #[test]
+    fn a_matrix_without_couplings_is_left_to_the_smoother() {
+        // Diagonal: nothing to aggregate, so the one level is solved by Jacobi sweeps.
+        let n = 1000;
+        let rows: Vec<Vec<f64>> = (0..n)
+            .map(|r| {
+                let mut row = vec![0.0; n];
+                row[r] = 1.0 + (r % 7) as f64;
+                row
+            })
+            .collect();
+        let a = CsrMatrix::from_dense(&rows);
+        let mut amg = Amg::new(&a);
+        assert_eq!(amg.levels(), 1);
+        let b: Vec<f64> = (0..n).map(|r| r as f64).collect();
+        let mut z = vec![0.0; n];
+        amg.apply(&a, &b, &mut z);
+        for r in 0..n {
+            let exact = b[r] / (1.0 + (r % 7) as f64);
+            assert!(
+                (z[r] - exact).abs() <= 1e-6 * exact.abs().max(1.0),
+                "row {r}"
+            );
         }
     }
 
