@@ -42,7 +42,8 @@ pub enum Preconditioner {
     #[default]
     Jacobi,
     /// M⁻¹ = one smoothed-aggregation V-cycle (`amg`), rebuilt for every matrix: dearer per
-    /// iteration, iterations nearly independent of the resolution.
+    /// iteration, but the iterations grow slowly with the resolution (8 → 15 from 1.8 × 10⁴ to
+    /// 10⁶ particles in the dam break, where Jacobi's grow like 1/dx).
     Amg,
 }
 
