@@ -38,7 +38,9 @@ pub enum SolveError {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Preconditioner {
-    /// M = diag(A): cheapest per iteration; iterations grow like 1/dx.
+    /// M = diag(A): cheapest per iteration; iterations grow like 1/dx. The default of the
+    /// viscous and k-ε solves (M-matrices, few iterations); the PPE's is set by
+    /// `solver.preconditioner`, `amg` unless a case says otherwise.
     #[default]
     Jacobi,
     /// M⁻¹ = one smoothed-aggregation V-cycle (`amg`), rebuilt for every matrix: dearer per

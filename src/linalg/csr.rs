@@ -108,18 +108,25 @@ impl CsrMatrix {
                     lengths.push((col.len() - before) as u32);
                 }
             });
+        let chunks = std::mem::take(&mut self.chunks);
+        self.gather(&chunks[..count]);
+        self.chunks = chunks;
+    }
+
+    /// Replaces the rows by those of `chunks`, in order.
+    fn gather(&mut self, chunks: &[RowChunk]) {
         self.row_start.clear();
         self.row_start.push(0);
         self.col.clear();
         self.val.clear();
         let mut total = 0u32;
-        for buffer in &self.chunks[..count] {
-            for &l in &buffer.lengths {
+        for chunk in chunks {
+            for &l in &chunk.lengths {
                 total += l;
                 self.row_start.push(total);
             }
-            self.col.extend_from_slice(&buffer.col);
-            self.val.extend_from_slice(&buffer.val);
+            self.col.extend_from_slice(&chunk.col);
+            self.val.extend_from_slice(&chunk.val);
         }
     }
 
@@ -173,37 +180,22 @@ impl CsrMatrix {
     {
         let chunks = (8 * rayon::current_num_threads()).min(rows.max(1));
         let chunk = rows.div_ceil(chunks).max(1);
-        let pieces: Vec<(Vec<u32>, Vec<u32>, Vec<f64>)> = (0..rows.div_ceil(chunk))
+        let pieces: Vec<RowChunk> = (0..rows.div_ceil(chunk))
             .into_par_iter()
             .map(|c| {
                 let mut acc = RowAccumulator::new(cols);
-                let (mut lengths, mut col, mut val) = (Vec::new(), Vec::new(), Vec::new());
+                let mut piece = RowChunk::default();
                 for r in c * chunk..((c + 1) * chunk).min(rows) {
                     build_row(r, &mut acc);
-                    let before = col.len();
-                    acc.drain_into(&mut col, &mut val);
-                    lengths.push((col.len() - before) as u32);
+                    let before = piece.col.len();
+                    acc.drain_into(&mut piece.col, &mut piece.val);
+                    piece.lengths.push((piece.col.len() - before) as u32);
                 }
-                (lengths, col, val)
+                piece
             })
             .collect();
-        let nnz: usize = pieces.iter().map(|p| p.1.len()).sum();
-        let mut m = CsrMatrix {
-            row_start: Vec::with_capacity(rows + 1),
-            col: Vec::with_capacity(nnz),
-            val: Vec::with_capacity(nnz),
-            chunks: Vec::new(),
-        };
-        m.row_start.push(0);
-        let mut total = 0u32;
-        for (lengths, col, val) in pieces {
-            for l in lengths {
-                total += l;
-                m.row_start.push(total);
-            }
-            m.col.extend_from_slice(&col);
-            m.val.extend_from_slice(&val);
-        }
+        let mut m = CsrMatrix::default();
+        m.gather(&pieces);
         m
     }
 
