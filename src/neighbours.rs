@@ -88,6 +88,22 @@ impl<const D: usize> PairList<D> {
     pub fn pair_count(&self) -> usize {
         self.neighbour.len()
     }
+
+    /// The smallest |r_ij| over pairs whose both particles pass `keep` (∞ if none).
+    pub fn closest(&self, keep: impl Fn(usize) -> bool + Sync) -> f64 {
+        (0..self.offsets.len().saturating_sub(1))
+            .into_par_iter()
+            .with_min_len(1024)
+            .filter(|&i| keep(i))
+            .map(|i| {
+                self.range(i)
+                    .filter(|&k| keep(self.neighbour[k] as usize))
+                    .map(|k| self.rij[k].norm_squared())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .reduce(|| f64::INFINITY, f64::min)
+            .sqrt()
+    }
 }
 
 /// The cell grid and the pair list, reused between steps to avoid allocation.

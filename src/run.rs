@@ -113,6 +113,23 @@ pub struct Summary {
     /// Times the run was continued from a checkpoint.
     #[serde(default)]
     pub restarts: usize,
+    #[serde(default)]
+    pub health: RunHealth,
+}
+
+/// How well the particle arrangement and the projection held up over the run: the numbers to
+/// read when a run slows down or stops (docs/outputs.md).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct RunHealth {
+    /// The closest two fluid particles seen, in units of dx (null before the first step).
+    pub min_spacing_dx: Option<f64>,
+    /// The fastest fluid particle seen, m/s.
+    pub max_speed_m_s: f64,
+    /// Mean over the steps of the volume strain per step |∇·u|Δt before and after the
+    /// projection (means over the fluid), and the largest strain left after it.
+    pub strain_before_mean: f64,
+    pub strain_after_mean: f64,
+    pub strain_after_max: f64,
 }
 
 /// Total fluid mass, and the mean kernel volume fraction of interior fluid particles.
@@ -197,6 +214,10 @@ impl Frames {
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 struct Totals {
     iterations: usize,
+    #[serde(default)]
+    strain_before: f64,
+    #[serde(default)]
+    strain_after: f64,
     ppe_seconds: f64,
     neighbour_seconds: f64,
     step_seconds: f64,
@@ -229,6 +250,8 @@ impl Totals {
         summary.time_per_step_s = self.step_seconds / steps;
         summary.particle_steps_per_s = share(s.particles.len() as f64 * steps);
         summary.ppe_iterations_mean = self.iterations as f64 / steps;
+        summary.health.strain_before_mean = self.strain_before / steps;
+        summary.health.strain_after_mean = self.strain_after / steps;
         summary.ppe_time_fraction = share(self.ppe_seconds);
         summary.neighbour_time_fraction = share(self.neighbour_seconds);
         summary.time_step.mean_s = s.time / steps;
@@ -254,13 +277,17 @@ struct Progress {
     probes: Vec<ProbeProgress>,
 }
 
-const STEP_COLUMNS: [&str; 6] = [
+const STEP_COLUMNS: [&str; 10] = [
     "time_s",
     "dt_s",
     "dt_limit",
     "ppe_iterations",
     "ppe_residual",
     "max_shift_dx",
+    "strain_before",
+    "strain_after",
+    "min_spacing_dx",
+    "max_speed_m_s",
 ];
 
 /// Writes `OUT/checkpoint.bin` for the state at the end of the current step.
@@ -464,9 +491,22 @@ pub fn run(
                 stats.ppe.iterations as f64,
                 stats.ppe.relative_residual,
                 stats.max_shift_dx,
+                stats.ppe.strain_before,
+                stats.ppe.strain_after,
+                stats.min_spacing_dx,
+                stats.max_speed,
             ])
             .map_err(io)?;
         totals.iterations += stats.ppe.iterations;
+        totals.strain_before += stats.ppe.strain_before;
+        totals.strain_after += stats.ppe.strain_after;
+        let health = &mut summary.health;
+        health.strain_after_max = health.strain_after_max.max(stats.ppe.strain_after);
+        health.max_speed_m_s = health.max_speed_m_s.max(stats.max_speed);
+        if stats.min_spacing_dx.is_finite() {
+            let seen = health.min_spacing_dx.unwrap_or(f64::INFINITY);
+            health.min_spacing_dx = Some(seen.min(stats.min_spacing_dx));
+        }
         summary.ppe_iterations_max = summary.ppe_iterations_max.max(stats.ppe.iterations);
         summary.ppe_residual_max = summary.ppe_residual_max.max(stats.ppe.relative_residual);
         totals.ppe_seconds += stats.seconds.pressure;

@@ -65,6 +65,11 @@ pub struct StepStats {
     /// Iterations of the k and ε solves (0 without turbulence).
     pub turbulence_iterations: usize,
     pub max_shift_dx: f64,
+    /// The closest two fluid particles at r*, in units of dx: near 1 while the particles stay
+    /// ordered, it falls when they pair up or clump.
+    pub min_spacing_dx: f64,
+    /// The fastest fluid particle at the start of the step (the speed the CFL limit saw), m/s.
+    pub max_speed: f64,
     pub pairs: usize,
     pub seconds: StageSeconds,
 }
@@ -305,6 +310,7 @@ pub fn step<const D: usize>(
     // Saturation clocks and densities on rⁿ (§2.5).
     saturation::update(s);
     let (mut dt, limit) = timestep::choose(s);
+    let max_speed = timestep::max_fluid_speed(&s.particles);
     if dt < s.settings.dt_min {
         return Err(StepError::TimeStepCollapse {
             step: step_no,
@@ -334,6 +340,7 @@ pub fn step<const D: usize>(
         .rebuild(&p.position, &p.kind, &s.kernel)
         .map_err(outside)?;
     seconds.neighbours = laps.lap();
+    let min_spacing_dx = ws.neighbours.pairs.closest(|i| p.kind[i] == Kind::Fluid) / s.settings.dx;
     free_surface::detect(
         p,
         &ws.neighbours.pairs,
@@ -454,6 +461,8 @@ pub fn step<const D: usize>(
         viscous_iterations: viscous.iterations,
         turbulence_iterations,
         max_shift_dx,
+        min_spacing_dx,
+        max_speed,
         pairs: ws.neighbours.pairs.pair_count(),
         seconds: StageSeconds {
             total: started.elapsed().as_secs_f64(),

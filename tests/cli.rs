@@ -61,13 +61,24 @@ fn a_run_writes_frames_probes_and_a_summary() {
     let pressure = std::fs::read_to_string(out.join("probes/wall_pressure_z003.csv")).unwrap();
     assert!(pressure.starts_with("time_s,pressure_pa\n"));
     let steps = std::fs::read_to_string(out.join("steps.csv")).unwrap();
-    assert!(steps.starts_with("time_s,dt_s,dt_limit,ppe_iterations,ppe_residual,max_shift_dx\n"));
+    assert!(steps.starts_with(
+        "time_s,dt_s,dt_limit,ppe_iterations,ppe_residual,max_shift_dx,\
+         strain_before,strain_after,min_spacing_dx,max_speed_m_s\n"
+    ));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["finished"], true);
     assert!(summary["steps"].as_u64().unwrap() > 0);
     assert!(summary["ppe_iterations_mean"].as_f64().unwrap() > 0.0);
     assert!(summary["time_step"]["limited_by"].is_object());
+    let health = &summary["health"];
+    let spacing = health["min_spacing_dx"].as_f64().unwrap();
+    assert!(spacing > 0.5 && spacing <= 1.0, "{health}");
+    assert!(health["max_speed_m_s"].as_f64().unwrap() > 0.0, "{health}");
+    assert!(
+        health["strain_after_max"].as_f64().unwrap() > 0.0,
+        "{health}"
+    );
     // An existing output folder is not overwritten without --force.
     let again = isph(&[
         "run",
@@ -407,4 +418,36 @@ fn bench_times_variants_side_by_side_and_rejects_a_bad_one() {
     ]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("preconditioner"), "{}", stderr(&o));
+}
+
+/// Water at rest keeps its lattice and the projection leaves it no volume strain: the health
+/// numbers of the summary read near 1 dx and near 0 when nothing is wrong.
+#[test]
+fn water_at_rest_reports_an_ordered_lattice_and_no_strain() {
+    let out = temp("health");
+    let o = isph(&[
+        "run",
+        "cases/hydrostatic.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "time.end=0.3",
+        "--set",
+        "particles.dx=0.05",
+        "--set",
+        "output.interval=0.3",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let health = &summary["health"];
+    assert!(
+        health["min_spacing_dx"].as_f64().unwrap() > 0.85,
+        "{health}"
+    );
+    assert!(
+        health["strain_after_max"].as_f64().unwrap() < 1e-6,
+        "{health}"
+    );
+    assert!(health["max_speed_m_s"].as_f64().unwrap() < 1e-3, "{health}");
 }

@@ -44,6 +44,8 @@ pub struct Ppe<const D: usize> {
     wall_gradient: Vec<Vector<D>>,
     /// ∇·u* at each particle.
     pub divergence: Vec<f64>,
+    /// ∇·uⁿ⁺¹ after the correction, for `PpeStats::strain_after`.
+    divergence_after: Vec<f64>,
     /// Wall particles with a fluid neighbour (kept to reuse its allocation).
     has_fluid: Vec<bool>,
     solver: BiCgStab,
@@ -60,6 +62,11 @@ pub struct PpeStats {
     /// Wall-clock seconds of the BiCGSTAB solve (its preconditioner's setup included); the rest
     /// of `project` is assembly and velocity correction.
     pub solve_seconds: f64,
+    /// Mean |∇·u*| Δt and |∇·uⁿ⁺¹| Δt over the PPE's fluid rows, with the same discrete
+    /// divergence: the volume strain per step before and after the projection (the second is 0
+    /// for an exact projection).
+    pub strain_before: f64,
+    pub strain_after: f64,
 }
 
 /// Kernel volume fraction V_i W(0) + Σ_j V_j W_ij over filled neighbours: 1 on an undisturbed
@@ -368,7 +375,7 @@ impl<const D: usize> Ppe<D> {
         let reference_fraction = lattice_volume_fraction(&s.kernel, s.settings.dx);
         let row_of = &self.row_of;
         let wall_gradient = &self.wall_gradient;
-        let divergence = &self.divergence;
+        let div_u_star = &self.divergence;
         let row_kind = &self.row_kind;
         let particle_of_row = &self.particle_of_row;
 
@@ -383,7 +390,7 @@ impl<const D: usize> Ppe<D> {
                 return wall_row(p, pairs, i, r, row_of, wall_gradient, entries);
             }
             let mut diag = 0.0;
-            let mut rhs = -divergence[i] / dt;
+            let mut rhs = -div_u_star[i] / dt;
             if relaxation > 0.0 && p.div_position[i] >= threshold + interior_band {
                 // Density-invariant source (beyond the paper, off by default): drive the kernel
                 // volume fraction Σ V_j W_ij of interior particles back toward 1.
@@ -479,13 +486,42 @@ impl<const D: usize> Ppe<D> {
         }
         self.write_pressures(&mut s.particles);
         correct_velocity(&mut s.particles, pairs, l, u_star, dt);
+        let wall_velocity = |b: u16| s.wall_velocity(b);
+        let p = &s.particles;
+        divergence(
+            p,
+            pairs,
+            l,
+            &p.velocity,
+            &wall_velocity,
+            &mut self.divergence_after,
+        );
         Ok(PpeStats {
             iterations,
             relative_residual,
             unknowns: rows,
             pure_neumann,
             solve_seconds,
+            strain_before: self.mean_strain(&self.divergence, dt),
+            strain_after: self.mean_strain(&self.divergence_after, dt),
         })
+    }
+
+    /// Mean |divergence| Δt over fluid rows (0 without any).
+    fn mean_strain(&self, divergence: &[f64], dt: f64) -> f64 {
+        let (sum, count) = self
+            .row_kind
+            .iter()
+            .zip(&self.particle_of_row)
+            .filter(|(kind, _)| **kind == RowKind::Fluid)
+            .fold((0.0, 0usize), |(sum, count), (_, &i)| {
+                (sum + divergence[i as usize].abs(), count + 1)
+            });
+        if count > 0 {
+            sum * dt / count as f64
+        } else {
+            0.0
+        }
     }
 
     fn write_pressures(&self, p: &mut Particles<D>) {

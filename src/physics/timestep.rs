@@ -1,7 +1,7 @@
 //! Adaptive time step (method-notes §1.4 item 10): the smallest of the CFL, viscous and
 //! body-force limits, and a cap. The limiting constraint is reported.
 
-use crate::particles::Kind;
+use crate::particles::{Kind, Particles};
 use crate::physics::viscosity::Scheme;
 use crate::state::State;
 
@@ -28,14 +28,19 @@ impl Limit {
     }
 }
 
+/// The fastest fluid particle's speed |u|, in m/s.
+pub fn max_fluid_speed<const D: usize>(p: &Particles<D>) -> f64 {
+    (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .map(|i| p.velocity[i].norm())
+        .fold(0.0, f64::max)
+}
+
 /// Δt = min(C_CFL h/U_max, C_ν h²/ν_max, C_f √(h/|g|), Δt_max).
 pub fn choose<const D: usize>(s: &State<D>) -> (f64, Limit) {
     let p = &s.particles;
     let h = s.h();
-    let u_max = (0..p.len())
-        .filter(|&i| p.kind[i] == Kind::Fluid)
-        .map(|i| p.velocity[i].norm())
-        .fold(0.0, f64::max);
+    let u_max = max_fluid_speed(p);
     // An implicit viscous step is unconditionally stable; explicit, µ̃/ρ̃ of the last step
     // (initially the value at rest) bounds Δt.
     let nu_max = if s.settings.viscous_scheme == Scheme::Implicit {
