@@ -562,12 +562,14 @@ pub fn run(
         }
         progress_bar.set_position((1000.0 * sim.state.time / end) as u64);
         progress_bar.set_message(format!(
-            "{:.4} s  step {}  dt {:.2e} ({})  PPE {} it",
+            "{:.4} s  step {}  dt {:.2e} ({})  PPE {} it  closest {:.2} dx  fastest {:.3} m/s",
             sim.state.time,
             sim.state.step,
             stats.dt,
             stats.limit.name(),
-            stats.ppe.iterations
+            stats.ppe.iterations,
+            stats.min_spacing_dx,
+            stats.max_speed
         ));
     };
     progress_bar.finish_and_clear();
