@@ -105,6 +105,8 @@ pub struct Settings {
     pub surface_ramp: f64,
     /// Compound shifting constant A (paper eq. 11: 2).
     pub shifting_a: f64,
+    /// The speed in D = A h |u| Δt: the particle's (paper) or the fastest.
+    pub shifting_speed: crate::physics::shifting::ShiftSpeed,
     /// Compound shifting floor D0 in units of h² (paper: 0.01).
     pub shifting_d0_h2: f64,
     /// Largest shift per step, in units of dx.

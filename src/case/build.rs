@@ -254,6 +254,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
             .map(|name| material_index[name.as_str()]),
         surface_ramp: case.free_surface.ramp,
         shifting_a: s.a,
+        shifting_speed: s.speed,
         shifting_d0_h2: s.d0,
         shifting_cap_dx: s.cap,
         shifting_tensile_r: s.tensile_r,

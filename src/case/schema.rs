@@ -171,6 +171,9 @@ pub struct ShiftingSettings {
     /// A in D = A h |u| Δt (paper eq. 11: 2).
     #[serde(default = "defaults::shifting_a")]
     pub a: f64,
+    /// |u| in D: `particle` (paper eq. 11) or `fastest` (the fastest fluid particle's speed).
+    #[serde(default)]
+    pub speed: crate::physics::shifting::ShiftSpeed,
     /// D0 in units of h² (paper: 0.01).
     #[serde(default = "defaults::shifting_d0")]
     pub d0: f64,
@@ -196,6 +199,7 @@ impl Default for ShiftingSettings {
         Self {
             enabled: true,
             a: defaults::shifting_a(),
+            speed: Default::default(),
             d0: defaults::shifting_d0(),
             cap: defaults::shifting_cap(),
             tensile_r: defaults::tensile_r(),

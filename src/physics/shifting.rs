@@ -1,16 +1,29 @@
 //! Compound particle shifting (paper eq. 11, Xenakis 2015): δr = −D ∇C with
 //! D = A h |u| Δt where that exceeds D0 = 0.01 h², and D = D0 below, so shifting never stops
-//! at rest. ∇C carries the anti-clumping term of Lind et al. (2012); near the free surface only
+//! at rest; |u| is the particle's speed, or optionally the fastest fluid speed. ∇C carries the anti-clumping term of Lind et al. (2012); near the free surface only
 //! the tangential part is kept; particles of the case's `interface_phase` lose the component
 //! normal to an interface with another phase (paper §2.6); the shift is capped; the velocity is then Taylor-corrected
 //! (u ← u + δr·∇u) so shifting moves particles through the flow field, not the flow.
 
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
-use crate::physics::{free_surface, walls};
+use crate::physics::{free_surface, timestep, walls};
 use crate::state::State;
 use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
+
+/// The speed in D = A h |u| Δt.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShiftSpeed {
+    /// The particle's own speed |u_i| (paper eq. 11): no shifting beyond D0 where the flow is
+    /// slow, at stagnation points and in still corners.
+    #[default]
+    Particle,
+    /// The fastest fluid particle's speed, the same D for every particle: shifts also where
+    /// the flow is slow, where the particle's own speed lets the lattice pair up.
+    Fastest,
+}
 
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ShiftStats {
@@ -38,13 +51,14 @@ pub fn interface_normal<const D: usize>(
     (any && n != Vector::zero()).then_some(n)
 }
 
-/// Shift vector of fluid particle i (not yet applied).
+/// Shift vector of fluid particle i (not yet applied); `fastest` is the fastest fluid speed.
 fn shift_of<const D: usize>(
     s: &State<D>,
     pairs: &PairList<D>,
     i: usize,
     dt: f64,
     w_dx: f64,
+    fastest: f64,
 ) -> Vector<D> {
     let p: &Particles<D> = &s.particles;
     let st = &s.settings;
@@ -56,7 +70,11 @@ fn shift_of<const D: usize>(
         grad_c += pairs.rij[k] * (p.volume[j] * tensile * pairs.f[k]);
     }
     let d0 = st.shifting_d0_h2 * h * h;
-    let d = (st.shifting_a * h * p.velocity[i].norm() * dt).max(d0);
+    let speed = match st.shifting_speed {
+        ShiftSpeed::Particle => p.velocity[i].norm(),
+        ShiftSpeed::Fastest => fastest,
+    };
+    let d = (st.shifting_a * h * speed * dt).max(d0);
     let mut shift = grad_c * (-d);
     if p.div_position[i] < st.free_surface_threshold + st.shifting_band {
         let n = free_surface::outward_normal(p, pairs, i);
@@ -91,10 +109,14 @@ pub fn apply<const D: usize>(
     shifts: &mut Vec<Vector<D>>,
 ) -> ShiftStats {
     let w_dx = s.kernel.w(s.settings.dx);
+    let fastest = match s.settings.shifting_speed {
+        ShiftSpeed::Particle => 0.0,
+        ShiftSpeed::Fastest => timestep::max_fluid_speed(&s.particles),
+    };
     shifts.clear();
     shifts.par_extend((0..s.particles.len()).into_par_iter().map(|i| {
         if s.particles.kind[i] == Kind::Fluid {
-            shift_of(s, pairs, i, dt, w_dx)
+            shift_of(s, pairs, i, dt, w_dx, fastest)
         } else {
             Vector::zero()
         }

@@ -1,0 +1,67 @@
+//! `shifting.speed`: with the paper's particle speed, a disordered particle in still water is
+//! shifted by the floor D0 alone; with the fastest speed it is shifted as if the flow moved it.
+
+use isph::case;
+use isph::particles::Kind;
+use isph::simulation::Simulation;
+
+/// Still water with one particle displaced toward its neighbour, and a drop far away moving at
+/// 2 m/s that sets the fastest speed; no gravity, so nothing but shifting moves the still water.
+fn displacement_of_the_disordered_particle(speed: &str) -> f64 {
+    let text = r#"
+name = "shifting_speed"
+[particles]
+dx = 0.02
+[time]
+end = 1.0
+[physics]
+gravity = [0.0, 0.0]
+[materials.water]
+density = 1000.0
+viscosity = 1.0e-3
+[domain]
+min = [-0.5, -0.5]
+max = [1.5, 1.5]
+[[fluid]]
+material = "water"
+shape = "rectangle"
+min = [0.0, 0.0]
+max = [0.4, 0.4]
+[[fluid]]
+material = "water"
+shape = "rectangle"
+min = [1.0, 1.0]
+max = [1.02, 1.02]
+velocity = { kind = "uniform", value = [0.0, 2.0] }
+"#;
+    let c = case::parse(text, "shifting_speed", &[format!("shifting.speed={speed}")]).unwrap();
+    let mut sim = Simulation::from_case(&c).unwrap();
+    let p = &mut sim.state.particles;
+    let centre = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .min_by(|&a, &b| {
+            let d = |i: usize| (p.position[i][0] - 0.2).hypot(p.position[i][1] - 0.2);
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    let id = p.id[centre];
+    p.position[centre][0] += 0.3 * 0.02;
+    let start = p.position[centre];
+    sim.step(f64::INFINITY).unwrap();
+    let p = &sim.state.particles;
+    let now = (0..p.len()).find(|&i| p.id[i] == id).unwrap();
+    (p.position[now] - start).norm()
+}
+
+#[test]
+fn the_fastest_speed_shifts_where_the_particle_speed_does_not() {
+    let particle = displacement_of_the_disordered_particle("particle");
+    let fastest = displacement_of_the_disordered_particle("fastest");
+    assert!(particle > 0.0, "the D0 floor still shifts: {particle}");
+    assert!(
+        fastest > 10.0 * particle,
+        "particle {particle}, fastest {fastest}"
+    );
+    // The shift moves it back toward its lattice site, 0.3 dx away, without overshooting.
+    assert!(fastest < 0.3 * 0.02, "fastest {fastest}");
+}
