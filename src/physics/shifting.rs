@@ -1,8 +1,9 @@
 //! Compound particle shifting (paper eq. 11, Xenakis 2015): δr = −D ∇C with
 //! D = A h |u| Δt where that exceeds D0 = 0.01 h², and D = D0 below, so shifting never stops
-//! at rest; |u| is the particle's speed, or optionally the fastest fluid speed. ∇C carries the anti-clumping term of Lind et al. (2012); near the free surface only
-//! the tangential part is kept; particles of the case's `interface_phase` lose the component
-//! normal to an interface with another phase (paper §2.6); the shift is capped; the velocity is then Taylor-corrected
+//! at rest; |u| is the particle's speed, or optionally the fastest fluid speed. ∇C carries the
+//! anti-clumping term of Lind et al. (2012); near the free surface only the tangential part is
+//! kept; particles of the case's `interface_phase` lose the component normal to an interface
+//! with another phase (paper §2.6); the shift is capped; the velocity is then Taylor-corrected
 //! (u ← u + δr·∇u) so shifting moves particles through the flow field, not the flow.
 
 use crate::neighbours::PairList;
