@@ -638,7 +638,11 @@ pub struct Estimate {
 }
 
 pub fn estimate(case: &Case, s: &State<2>) -> Estimate {
-    let (initial_dt, initial_limit) = crate::physics::timestep::choose(s);
+    let crate::physics::timestep::TimeStep {
+        dt: initial_dt,
+        limit: initial_limit,
+        ..
+    } = crate::physics::timestep::choose(s);
     let p = &s.particles;
     let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
     let (lo, hi) = fluid

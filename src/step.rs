@@ -309,8 +309,11 @@ pub fn step<const D: usize>(
     }
     // Saturation clocks and densities on rⁿ (§2.5).
     saturation::update(s);
-    let (mut dt, limit) = timestep::choose(s);
-    let max_speed = timestep::max_fluid_speed(&s.particles);
+    let timestep::TimeStep {
+        mut dt,
+        limit,
+        max_speed,
+    } = timestep::choose(s);
     if dt < s.settings.dt_min {
         return Err(StepError::TimeStepCollapse {
             step: step_no,

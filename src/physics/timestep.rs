@@ -36,8 +36,17 @@ pub fn max_fluid_speed<const D: usize>(p: &Particles<D>) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The chosen Δt, the constraint that set it, and the speed the CFL limit saw.
+#[derive(Clone, Copy, Debug)]
+pub struct TimeStep {
+    pub dt: f64,
+    pub limit: Limit,
+    /// The fastest fluid particle's speed, m/s.
+    pub max_speed: f64,
+}
+
 /// Δt = min(C_CFL h/U_max, C_ν h²/ν_max, C_f √(h/|g|), Δt_max).
-pub fn choose<const D: usize>(s: &State<D>) -> (f64, Limit) {
+pub fn choose<const D: usize>(s: &State<D>) -> TimeStep {
     let p = &s.particles;
     let h = s.h();
     let u_max = max_fluid_speed(p);
@@ -80,9 +89,14 @@ pub fn choose<const D: usize>(s: &State<D>) -> (f64, Limit) {
         ),
         (st.dt_max, Limit::Cap),
     ];
-    candidates
+    let (dt, limit) = candidates
         .into_iter()
         .fold((f64::INFINITY, Limit::Cap), |best, c| {
             if c.0 < best.0 { c } else { best }
-        })
+        });
+    TimeStep {
+        dt,
+        limit,
+        max_speed: u_max,
+    }
 }
