@@ -21,6 +21,11 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// A run's `summary.json`, parsed.
+fn summary_of(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
 #[test]
 fn every_case_file_checks() {
     for entry in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases")).unwrap() {
@@ -65,8 +70,7 @@ fn a_run_writes_frames_probes_and_a_summary() {
         "time_s,dt_s,dt_limit,ppe_iterations,ppe_residual,max_shift_dx,\
          strain_before,strain_after,min_spacing_dx,max_speed_m_s\n"
     ));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = summary_of(&out);
     assert_eq!(summary["finished"], true);
     assert!(summary["steps"].as_u64().unwrap() > 0);
     assert!(summary["ppe_iterations_mean"].as_f64().unwrap() > 0.0);
@@ -438,8 +442,7 @@ fn water_at_rest_reports_an_ordered_lattice_and_no_strain() {
         "output.interval=0.3",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = summary_of(&out);
     let health = &summary["health"];
     assert!(
         health["min_spacing_dx"].as_f64().unwrap() > 0.85,
