@@ -121,6 +121,8 @@ pub struct Settings {
     pub eta2_h2: f64,
     /// Relaxation of the density-invariant PPE source (0: divergence-free only, as the paper).
     pub density_relaxation: f64,
+    /// Floor of the time over which that source closes its error, s (0: the step).
+    pub density_relaxation_time: f64,
     /// Kernel-gradient correction L_i on (see `physics::gradient`).
     pub kernel_correction: bool,
     /// Preconditioner of the PPE solve.

@@ -111,6 +111,11 @@ pub struct SolverSettings {
     /// divergence-free projection).
     #[serde(default)]
     pub density_relaxation: f64,
+    /// Shortest time over which the density-invariant source closes its error, s: a step
+    /// shorter than this closes the same share as a step this long, so the velocity the source
+    /// imposes stays bounded as Δt falls (0: every step closes `density_relaxation` of it).
+    #[serde(default)]
+    pub density_relaxation_time: f64,
     /// Kernel-gradient correction L_i (Bonet & Lok 1999) in gradients, divergences and the
     /// PPE's consistency term; off, the plain kernel gradient, as Lind et al. (2012) and
     /// Xenakis et al. (2017) use.
@@ -127,6 +132,7 @@ impl Default for SolverSettings {
             tolerance: defaults::tolerance(),
             max_iterations: defaults::max_iterations(),
             density_relaxation: 0.0,
+            density_relaxation_time: 0.0,
             kernel_correction: true,
             preconditioner: defaults::ppe_preconditioner(),
         }

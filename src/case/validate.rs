@@ -85,6 +85,12 @@ pub fn check(c: &Case) -> Vec<String> {
             c.solver.density_relaxation
         ));
     }
+    if !(c.solver.density_relaxation_time >= 0.0 && c.solver.density_relaxation_time.is_finite()) {
+        p.push(format!(
+            "solver.density_relaxation_time = {}: must be a time ≥ 0 s",
+            c.solver.density_relaxation_time
+        ));
+    }
     if c.viscous.scheme == Scheme::Implicit && c.viscous.operator == Operator::StressDivergence {
         p.push(
             "viscous.operator = stress_divergence with viscous.scheme = implicit: the implicit step uses the Morris operator; choose one of them".into(),

@@ -371,6 +371,10 @@ impl<const D: usize> Ppe<D> {
         let eta2 = s.eta2();
         let (threshold, band) = (s.settings.free_surface_threshold, s.settings.surface_ramp);
         let relaxation = s.settings.density_relaxation;
+        // β(φ − φ₀)/Δt² would impose a velocity ∝ 1/Δt: with a short step (one fast splash
+        // particle, the step that lands on the end time) it throws the whole fluid, which
+        // shortens the step further. Over at least τ the velocity stays bounded.
+        let relaxation_dt = dt * dt.max(s.settings.density_relaxation_time);
         let (interior_band, w0) = (s.settings.shifting_band, s.kernel.w(0.0));
         let reference_fraction = lattice_volume_fraction(&s.kernel, s.settings.dx);
         let row_of = &self.row_of;
@@ -395,7 +399,7 @@ impl<const D: usize> Ppe<D> {
                 // Density-invariant source (beyond the paper, off by default): drive the kernel
                 // volume fraction Σ V_j W_ij of interior particles back toward 1.
                 rhs += relaxation * (volume_fraction(p, pairs, i, w0) - reference_fraction)
-                    / (dt * dt);
+                    / relaxation_dt;
             }
             // Shao & Lo coefficients a_ij ≥ 0 and their first moment B_i = Σ a_ij r_ij, which
             // is non-zero where the support is truncated (free surface).
