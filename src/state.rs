@@ -111,6 +111,8 @@ pub struct Settings {
     pub shifting_d0_h2: f64,
     /// Largest shift per step, in units of dx.
     pub shifting_cap_dx: f64,
+    /// Taylor corrections after the shift limited (`shifting::limit_increment`).
+    pub shifting_limit_taylor: bool,
     /// Anti-clumping term of the concentration gradient: R and exponent n.
     pub shifting_tensile_r: f64,
     pub shifting_tensile_n: i32,

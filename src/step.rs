@@ -33,6 +33,8 @@ pub struct Workspace<const D: usize> {
     pub wall_shear: Vec<Vector<D>>,
     /// Shifting displacement of every particle in this step.
     pub shifts: Vec<Vector<D>>,
+    /// Its limited Taylor correction of the velocity.
+    pub shift_increments: Vec<Vector<D>>,
 }
 
 impl<const D: usize> Workspace<D> {
@@ -50,6 +52,7 @@ impl<const D: usize> Workspace<D> {
             turbulence: turbulence::Solve::default(),
             wall_shear: Vec::new(),
             shifts: Vec::new(),
+            shift_increments: Vec::new(),
         })
     }
 }
@@ -446,8 +449,15 @@ pub fn step<const D: usize>(
             velocity_seen,
             &mut ws.velocity_gradient,
         );
-        max_shift_dx =
-            shifting::apply(s, pairs, &ws.velocity_gradient, dt, &mut ws.shifts).max_shift_dx;
+        max_shift_dx = shifting::apply(
+            s,
+            pairs,
+            &ws.velocity_gradient,
+            dt,
+            &mut ws.shifts,
+            &mut ws.shift_increments,
+        )
+        .max_shift_dx;
         turbulence::shift(s, pairs, &ws.correction, &ws.shifts);
     }
     seconds.shifting += laps.lap();

@@ -257,6 +257,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         shifting_speed: s.speed,
         shifting_d0_h2: s.d0,
         shifting_cap_dx: s.cap,
+        shifting_limit_taylor: s.limit_taylor,
         shifting_tensile_r: s.tensile_r,
         shifting_tensile_n: s.tensile_n,
         shifting_enabled: s.enabled,

@@ -186,6 +186,10 @@ pub struct ShiftingSettings {
     /// Largest shift per step in units of dx.
     #[serde(default = "defaults::shifting_cap")]
     pub cap: f64,
+    /// Limit the Taylor corrections after the shift so that they create no new extremum
+    /// (`shifting::limit_increment`); off, the paper's plain linear correction.
+    #[serde(default)]
+    pub limit_taylor: bool,
     /// Anti-clumping coefficient R and exponent n of the concentration gradient.
     #[serde(default = "defaults::tensile_r")]
     pub tensile_r: f64,
@@ -208,6 +212,7 @@ impl Default for ShiftingSettings {
             speed: Default::default(),
             d0: defaults::shifting_d0(),
             cap: defaults::shifting_cap(),
+            limit_taylor: false,
             tensile_r: defaults::tensile_r(),
             tensile_n: defaults::tensile_n(),
             band: defaults::band(),

@@ -4,7 +4,8 @@
 //! anti-clumping term of Lind et al. (2012); near the free surface only the tangential part is
 //! kept; particles of the case's `interface_phase` lose the component normal to an interface
 //! with another phase (paper §2.6); the shift is capped; the velocity is then Taylor-corrected
-//! (u ← u + δr·∇u) so shifting moves particles through the flow field, not the flow.
+//! (u ← u + δr·∇u) so shifting moves particles through the flow field, not the flow;
+//! optionally limited so that it creates no new extremum (`limit_increment`).
 
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
@@ -99,15 +100,48 @@ fn shift_of<const D: usize>(
     }
 }
 
-/// Shifts fluid particles and Taylor-corrects their velocity; the shifts are left in `shifts`
-/// for the other corrected fields. `pairs` and `grad_u` are at the current (unshifted)
-/// positions; `div_position` must be current too.
+/// Scales the Taylor increment δf of a particle's value f so that f + δf stays, component by
+/// component, within the range of f and of the `neighbours`' values it was taken from (the
+/// limiter of Barth & Jespersen 1989). Without it, a particle faster than the cluster it is
+/// shifted away from is extrapolated to a still higher speed, by a factor 1 + D|∇C|² a step
+/// whatever Δt is: one such particle ran away at ×1.26 a step in the Lituya case.
+pub fn limit_increment<const N: usize>(
+    own: Vector<N>,
+    increment: Vector<N>,
+    neighbours: impl Iterator<Item = Vector<N>>,
+) -> Vector<N> {
+    let (mut low, mut high) = (own, own);
+    for v in neighbours {
+        for a in 0..N {
+            low[a] = low[a].min(v[a]);
+            high[a] = high[a].max(v[a]);
+        }
+    }
+    let mut scale: f64 = 1.0;
+    for a in 0..N {
+        let room = if increment[a] > 0.0 {
+            high[a] - own[a]
+        } else {
+            own[a] - low[a]
+        };
+        if increment[a] != 0.0 {
+            scale = scale.min(room / increment[a].abs());
+        }
+    }
+    increment * scale
+}
+
+/// Shifts fluid particles and Taylor-corrects their velocity (limited with `limit_taylor`);
+/// the shifts are left in `shifts` for the other corrected fields, the velocity increments in
+/// `increments`. `pairs` and `grad_u` are at the current (unshifted) positions; `div_position`
+/// must be current too.
 pub fn apply<const D: usize>(
     s: &mut State<D>,
     pairs: &PairList<D>,
     grad_u: &[Matrix<D>],
     dt: f64,
     shifts: &mut Vec<Vector<D>>,
+    increments: &mut Vec<Vector<D>>,
 ) -> ShiftStats {
     let w_dx = s.kernel.w(s.settings.dx);
     let fastest = match s.settings.shifting_speed {
@@ -122,6 +156,24 @@ pub fn apply<const D: usize>(
             Vector::zero()
         }
     }));
+    increments.clear();
+    increments.par_extend((0..s.particles.len()).into_par_iter().map(|i| {
+        let p = &s.particles;
+        if p.kind[i] != Kind::Fluid {
+            return Vector::zero();
+        }
+        let increment = grad_u[i].mul_vec(&shifts[i]);
+        if !s.settings.shifting_limit_taylor {
+            return increment;
+        }
+        // The values ∇u was taken from (`gradient::vector_gradient`).
+        let seen = pairs
+            .range(i)
+            .map(|k| pairs.neighbour[k] as usize)
+            .filter(|&j| free_surface::fills(p, j))
+            .map(|j| walls::velocity_seen_by(s, i, j));
+        limit_increment(p.velocity[i], increment, seen)
+    }));
     let domain = s.domain;
     let p = &mut s.particles;
     p.position
@@ -129,13 +181,46 @@ pub fn apply<const D: usize>(
         .zip(p.velocity.par_iter_mut())
         .enumerate()
         .for_each(|(i, (x, u))| {
-            let d = shifts[i];
-            *x += d;
+            *x += shifts[i];
             domain.wrap(x);
-            *u += grad_u[i].mul_vec(&d);
+            *u += increments[i];
         });
     let max = shifts.iter().map(|d| d.norm()).fold(0.0, f64::max);
     ShiftStats {
         max_shift_dx: max / s.settings.dx,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_taylor_limiter_keeps_a_value_within_its_neighbours_range() {
+        let v = |x: f64, y: f64| Vector([x, y]);
+        // Within the range: unchanged.
+        let inside = limit_increment(
+            v(1.0, 1.0),
+            v(0.5, -0.5),
+            [v(0.0, 0.0), v(2.0, 2.0)].into_iter(),
+        );
+        assert_eq!(inside, v(0.5, -0.5));
+        // An outlier faster than all its neighbours is not extrapolated further.
+        let outlier = limit_increment(
+            v(10.0, 0.0),
+            v(3.0, 0.0),
+            [v(0.0, 0.0), v(1.0, 0.0)].into_iter(),
+        );
+        assert_eq!(outlier, v(0.0, 0.0));
+        // ...but may move back toward them.
+        let back = limit_increment(v(10.0, 0.0), v(-3.0, 0.0), [v(0.0, 0.0)].into_iter());
+        assert_eq!(back, v(-3.0, 0.0));
+        // The whole increment is scaled by the tightest component, keeping its direction.
+        let scaled = limit_increment(
+            v(1.0, 1.0),
+            v(0.5, 0.5),
+            [v(1.2, 3.0), v(0.0, 0.0)].into_iter(),
+        );
+        assert!((scaled - v(0.2, 0.2)).norm() < 1e-12, "{scaled:?}");
     }
 }

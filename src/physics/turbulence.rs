@@ -37,7 +37,8 @@
 use crate::linalg::{BiCgStab, CsrMatrix, SolveError};
 use crate::neighbours::PairList;
 use crate::particles::Kind;
-use crate::physics::{gradient, walls};
+use crate::physics::free_surface::fills;
+use crate::physics::{gradient, shifting, walls};
 use crate::state::{State, WallCondition};
 use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
@@ -392,8 +393,9 @@ pub fn update<const D: usize>(
     Ok(iterations)
 }
 
-/// Taylor-corrects k and ε after shifting by `shifts` (φ ← φ + δr·∇φ), with gradients over
-/// turbulent fluid neighbours from `pairs` and `correction` of the unshifted positions.
+/// Taylor-corrects k and ε after shifting by `shifts` (φ ← φ + δr·∇φ, limited as the velocity
+/// is with `shifting.limit_taylor`), with gradients over turbulent fluid neighbours from
+/// `pairs` and `correction` of the unshifted positions.
 pub fn shift<const D: usize>(
     s: &mut State<D>,
     pairs: &PairList<D>,
@@ -420,7 +422,17 @@ pub fn shift<const D: usize>(
                     |j| is_turbulent(state, j).then(|| values[j]),
                     i,
                 );
-                values[i] + g.dot(&shifts[i])
+                let increment = g.dot(&shifts[i]);
+                if !state.settings.shifting_limit_taylor {
+                    return values[i] + increment;
+                }
+                let seen = pairs
+                    .range(i)
+                    .map(|k| pairs.neighbour[k] as usize)
+                    .filter(|&j| is_turbulent(state, j) && fills(p, j))
+                    .map(|j| Vector([values[j]]));
+                values[i]
+                    + shifting::limit_increment(Vector([values[i]]), Vector([increment]), seen)[0]
             };
             (
                 field(&p.turbulent_energy).max(model.k_min),

@@ -1,0 +1,95 @@
+//! `shifting.limit_taylor`: the Taylor correction after shifting creates no new velocity
+//! extremum, so a particle moving faster than the still cluster it is shifted away from keeps
+//! its speed, where the plain linear correction u + δr·∇u raises it (and, step after step,
+//! can run away).
+
+use isph::case;
+use isph::particles::Kind;
+use isph::physics::{free_surface, gradient, shifting, walls};
+use isph::simulation::Simulation;
+use isph::vector::Vector;
+
+/// Speed after one shift of a 2 m/s particle crowded toward a neighbour in still water.
+fn speed_after_the_shift(limit: bool) -> f64 {
+    let text = r#"
+name = "taylor_limiter"
+[particles]
+dx = 0.02
+[time]
+end = 1.0
+[physics]
+gravity = [0.0, 0.0]
+[materials.water]
+density = 1000.0
+viscosity = 1.0e-3
+[domain]
+min = [-0.5, -0.5]
+max = [1.0, 1.0]
+[[fluid]]
+material = "water"
+shape = "rectangle"
+min = [0.0, 0.0]
+max = [0.4, 0.4]
+"#;
+    let overrides = [format!("shifting.limit_taylor={limit}")];
+    let c = case::parse(text, "taylor_limiter", &overrides).unwrap();
+    let mut sim = Simulation::from_case(&c).unwrap();
+    let dt = 1e-3;
+    let s = &mut sim.state;
+    let p = &mut s.particles;
+    let fast = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .min_by(|&a, &b| {
+            let d = |i: usize| (p.position[i][0] - 0.2).hypot(p.position[i][1] - 0.2);
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    // Crowded toward one neighbour, so shifting moves it away; the rest of the water is still.
+    p.position[fast][0] += 0.3 * 0.02;
+    let u0 = Vector([2.0, 0.0]);
+    p.velocity[fast] = u0;
+    let ws = &mut sim.ws;
+    ws.neighbours
+        .rebuild(&p.position, &p.kind, &s.kernel)
+        .unwrap();
+    let pairs = &ws.neighbours.pairs;
+    let mut div = std::mem::take(&mut p.div_position);
+    free_surface::divergence_of_position(p, pairs, &mut div);
+    p.div_position = div;
+    gradient::correction_matrices(p, pairs, true, &mut ws.correction);
+    let state = &*s;
+    gradient::vector_gradient(
+        &state.particles,
+        pairs,
+        &ws.correction,
+        |i, j| walls::velocity_seen_by(state, i, j),
+        &mut ws.velocity_gradient,
+    );
+    let id = s.particles.id[fast];
+    shifting::apply(
+        s,
+        pairs,
+        &ws.velocity_gradient,
+        dt,
+        &mut ws.shifts,
+        &mut ws.shift_increments,
+    );
+    let shift = ws.shifts[fast];
+    assert!(
+        shift.norm() > 0.01 * 0.02,
+        "the crowded particle is shifted: {shift:?}"
+    );
+    assert_eq!(s.particles.id[fast], id);
+    s.particles.velocity[fast].norm()
+}
+
+#[test]
+fn a_fast_particle_beside_still_water_is_not_accelerated_by_a_limited_shift() {
+    let plain = speed_after_the_shift(false);
+    assert!(
+        plain > 2.0 * 1.001,
+        "the plain correction speeds it up: {plain} m/s"
+    );
+    let limited = speed_after_the_shift(true);
+    assert!(limited <= 2.0 + 1e-12, "limited: {limited} m/s");
+}
