@@ -173,6 +173,12 @@ fn real_main() -> Result<()> {
                 }
             }
             let s = result?;
+            if s.runaway_resets > 0 {
+                eprintln!(
+                    "note: {} velocities of runaway particles were reset (solver.runaway_speed; summary.json: runaway_resets)",
+                    s.runaway_resets
+                );
+            }
             if s.escaped_particles > 0 {
                 eprintln!(
                     "note: {} fluid particles left the domain and were removed (summary.json: escaped_particles)",

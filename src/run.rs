@@ -106,6 +106,9 @@ pub struct Summary {
     pub mass_error: f64,
     /// Fluid particles removed after leaving the domain box.
     pub escaped_particles: usize,
+    /// Velocity resets of runaway particles (`solver.runaway_speed`).
+    #[serde(default)]
+    pub runaway_resets: usize,
     /// Relative change since the start of the mean kernel volume fraction Σ_j V_j W_ij of
     /// interior fluid particles (compression shows here; Σ V_i itself is constant).
     pub volume_error: f64,
@@ -483,6 +486,7 @@ pub fn run(
             Err(e) => break Err(e),
         };
         summary.steps += 1;
+        summary.runaway_resets += stats.runaway_resets;
         step_log
             .row(&[
                 sim.state.time,

@@ -125,6 +125,8 @@ pub struct Settings {
     pub density_relaxation: f64,
     /// Floor of the time over which that source closes its error, s (0: the step).
     pub density_relaxation_time: f64,
+    /// Above this speed a fluid particle inside the fluid is reset (`physics::runaways`; 0: off).
+    pub runaway_speed: f64,
     /// Kernel-gradient correction L_i on (see `physics::gradient`).
     pub kernel_correction: bool,
     /// Preconditioner of the PPE solve.

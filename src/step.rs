@@ -8,8 +8,8 @@ use crate::particles::Kind;
 use crate::physics::pressure::{Ppe, PpeStats};
 use crate::physics::timestep::{self, Limit};
 use crate::physics::{
-    advect, free_surface, gradient, phases, saturation, shifting, strain_rate, turbulence,
-    viscosity, walls,
+    advect, free_surface, gradient, phases, runaways, saturation, shifting, strain_rate,
+    turbulence, viscosity, walls,
 };
 use crate::state::State;
 use crate::vector::{Matrix, Vector};
@@ -73,6 +73,8 @@ pub struct StepStats {
     pub min_spacing_dx: f64,
     /// The fastest fluid particle at the start of the step (the speed the CFL limit saw), m/s.
     pub max_speed: f64,
+    /// Runaway particles whose velocity was reset at the end of the step (`physics::runaways`).
+    pub runaway_resets: usize,
     pub pairs: usize,
     pub seconds: StageSeconds,
 }
@@ -461,6 +463,7 @@ pub fn step<const D: usize>(
         turbulence::shift(s, pairs, &ws.correction, &ws.shifts);
     }
     seconds.shifting += laps.lap();
+    let runaway_resets = runaways::reset(s, &ws.neighbours.pairs);
 
     check_finite(s)?;
     check_energy(s, kinetic_energy(s, &ws.velocity_old))?;
@@ -476,6 +479,7 @@ pub fn step<const D: usize>(
         max_shift_dx,
         min_spacing_dx,
         max_speed,
+        runaway_resets,
         pairs: ws.neighbours.pairs.pair_count(),
         seconds: StageSeconds {
             total: started.elapsed().as_secs_f64(),

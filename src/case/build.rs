@@ -265,6 +265,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         ppe_tolerance: case.solver.tolerance,
         density_relaxation: case.solver.density_relaxation,
         density_relaxation_time: case.solver.density_relaxation_time,
+        runaway_speed: case.solver.runaway_speed,
         kernel_correction: case.solver.kernel_correction,
         ppe_preconditioner: case.solver.preconditioner,
         ppe_max_iterations: case.solver.max_iterations,

@@ -116,6 +116,10 @@ pub struct SolverSettings {
     /// imposes stays bounded as Δt falls (0: every step closes `density_relaxation` of it).
     #[serde(default)]
     pub density_relaxation_time: f64,
+    /// Speed, m/s, above which a fluid particle inside the fluid is taken for a numerical
+    /// runaway and given its neighbours' mean velocity (`physics::runaways`; 0: off).
+    #[serde(default)]
+    pub runaway_speed: f64,
     /// Kernel-gradient correction L_i (Bonet & Lok 1999) in gradients, divergences and the
     /// PPE's consistency term; off, the plain kernel gradient, as Lind et al. (2012) and
     /// Xenakis et al. (2017) use.
@@ -133,6 +137,7 @@ impl Default for SolverSettings {
             max_iterations: defaults::max_iterations(),
             density_relaxation: 0.0,
             density_relaxation_time: 0.0,
+            runaway_speed: 0.0,
             kernel_correction: true,
             preconditioner: defaults::ppe_preconditioner(),
         }

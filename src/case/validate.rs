@@ -91,6 +91,12 @@ pub fn check(c: &Case) -> Vec<String> {
             c.solver.density_relaxation_time
         ));
     }
+    if !(c.solver.runaway_speed >= 0.0 && c.solver.runaway_speed.is_finite()) {
+        p.push(format!(
+            "solver.runaway_speed = {}: must be a speed ≥ 0 m/s (0: off)",
+            c.solver.runaway_speed
+        ));
+    }
     if c.viscous.scheme == Scheme::Implicit && c.viscous.operator == Operator::StressDivergence {
         p.push(
             "viscous.operator = stress_divergence with viscous.scheme = implicit: the implicit step uses the Morris operator; choose one of them".into(),

@@ -7,6 +7,7 @@ pub mod gradient;
 pub mod phases;
 pub mod pressure;
 pub mod rheology;
+pub mod runaways;
 pub mod saturation;
 pub mod shifting;
 pub mod strain_rate;

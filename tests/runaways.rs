@@ -1,0 +1,74 @@
+//! `solver.runaway_speed`: a particle inside the fluid that is faster than the case allows gets
+//! its neighbours' mean velocity; a splash droplet as fast is left alone; off by default.
+
+use isph::case;
+use isph::particles::Kind;
+use isph::simulation::Simulation;
+use isph::vector::Vector;
+
+/// Still water with one particle in its middle at 30 m/s, and a lone droplet far away at
+/// 30 m/s; returns the speeds of both after one step and the step's reset count.
+fn after_one_step(runaway_speed: f64) -> (f64, f64, usize) {
+    let text = r#"
+name = "runaways"
+[particles]
+dx = 0.02
+[time]
+end = 1.0
+[physics]
+gravity = [0.0, 0.0]
+[materials.water]
+density = 1000.0
+viscosity = 1.0e-3
+[domain]
+min = [-1.0, -1.0]
+max = [3.0, 3.0]
+[[fluid]]
+material = "water"
+shape = "rectangle"
+min = [0.0, 0.0]
+max = [0.4, 0.4]
+[[fluid]]
+material = "water"
+shape = "rectangle"
+min = [1.5, 1.5]
+max = [1.52, 1.52]
+velocity = { kind = "uniform", value = [0.0, 30.0] }
+"#;
+    let overrides = [format!("solver.runaway_speed={runaway_speed}")];
+    let c = case::parse(text, "runaways", &overrides).unwrap();
+    let mut sim = Simulation::from_case(&c).unwrap();
+    let p = &mut sim.state.particles;
+    let nearest = |p: &isph::particles::Particles<2>, x: f64, y: f64| {
+        (0..p.len())
+            .filter(|&i| p.kind[i] == Kind::Fluid)
+            .min_by(|&a, &b| {
+                let d = |i: usize| (p.position[i][0] - x).hypot(p.position[i][1] - y);
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap()
+    };
+    let inside = nearest(p, 0.2, 0.2);
+    p.velocity[inside] = Vector([30.0, 0.0]);
+    let (inside, droplet) = (p.id[inside], p.id[nearest(p, 1.51, 1.51)]);
+    let stats = sim.step(1e-4).unwrap();
+    let p = &sim.state.particles;
+    let speed_of = |id: u32| {
+        let i = (0..p.len()).find(|&i| p.id[i] == id).unwrap();
+        p.velocity[i].norm()
+    };
+    (speed_of(inside), speed_of(droplet), stats.runaway_resets)
+}
+
+#[test]
+fn a_runaway_inside_the_fluid_is_reset_and_a_fast_droplet_is_not() {
+    let (inside, droplet, resets) = after_one_step(10.0);
+    assert_eq!(resets, 1);
+    assert!(inside < 5.0, "the runaway keeps {inside} m/s");
+    assert!(droplet > 29.0, "the droplet was slowed to {droplet} m/s");
+    // Off (the default), nothing is reset: the projection alone leaves the particle fast.
+    let (inside, droplet, resets) = after_one_step(0.0);
+    assert_eq!(resets, 0);
+    assert!(inside > 10.0, "without resets: {inside} m/s");
+    assert!(droplet > 29.0);
+}
