@@ -1,8 +1,9 @@
 //! `solver.runaway_speed`: a particle inside the fluid that is faster than the case allows gets
 //! its neighbours' mean velocity; a splash droplet as fast is left alone; off by default.
 
+mod common;
+
 use isph::case;
-use isph::particles::Kind;
 use isph::simulation::Simulation;
 use isph::vector::Vector;
 
@@ -39,18 +40,9 @@ velocity = { kind = "uniform", value = [0.0, 30.0] }
     let c = case::parse(text, "runaways", &overrides).unwrap();
     let mut sim = Simulation::from_case(&c).unwrap();
     let p = &mut sim.state.particles;
-    let nearest = |p: &isph::particles::Particles<2>, x: f64, y: f64| {
-        (0..p.len())
-            .filter(|&i| p.kind[i] == Kind::Fluid)
-            .min_by(|&a, &b| {
-                let d = |i: usize| (p.position[i][0] - x).hypot(p.position[i][1] - y);
-                d(a).total_cmp(&d(b))
-            })
-            .unwrap()
-    };
-    let inside = nearest(p, 0.2, 0.2);
+    let inside = common::nearest_fluid(p, 0.2, 0.2);
     p.velocity[inside] = Vector([30.0, 0.0]);
-    let (inside, droplet) = (p.id[inside], p.id[nearest(p, 1.51, 1.51)]);
+    let (inside, droplet) = (p.id[inside], p.id[common::nearest_fluid(p, 1.51, 1.51)]);
     let stats = sim.step(1e-4).unwrap();
     let p = &sim.state.particles;
     let speed_of = |id: u32| {

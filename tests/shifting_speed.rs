@@ -1,8 +1,9 @@
 //! `shifting.speed`: with the paper's particle speed, a disordered particle in still water is
 //! shifted by the floor D0 alone; with the fastest speed it is shifted as if the flow moved it.
 
+mod common;
+
 use isph::case;
-use isph::particles::Kind;
 use isph::simulation::Simulation;
 
 /// Still water with one particle displaced toward its neighbour, and a drop far away moving at
@@ -37,13 +38,7 @@ velocity = { kind = "uniform", value = [0.0, 2.0] }
     let c = case::parse(text, "shifting_speed", &[format!("shifting.speed={speed}")]).unwrap();
     let mut sim = Simulation::from_case(&c).unwrap();
     let p = &mut sim.state.particles;
-    let centre = (0..p.len())
-        .filter(|&i| p.kind[i] == Kind::Fluid)
-        .min_by(|&a, &b| {
-            let d = |i: usize| (p.position[i][0] - 0.2).hypot(p.position[i][1] - 0.2);
-            d(a).total_cmp(&d(b))
-        })
-        .unwrap();
+    let centre = common::nearest_fluid(p, 0.2, 0.2);
     let id = p.id[centre];
     p.position[centre][0] += 0.3 * 0.02;
     let start = p.position[centre];

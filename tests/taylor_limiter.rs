@@ -3,8 +3,9 @@
 //! its speed, where the plain linear correction u + δr·∇u raises it (and, step after step,
 //! can run away).
 
+mod common;
+
 use isph::case;
-use isph::particles::Kind;
 use isph::physics::{free_surface, gradient, shifting, walls};
 use isph::simulation::Simulation;
 use isph::vector::Vector;
@@ -37,13 +38,7 @@ max = [0.4, 0.4]
     let dt = 1e-3;
     let s = &mut sim.state;
     let p = &mut s.particles;
-    let fast = (0..p.len())
-        .filter(|&i| p.kind[i] == Kind::Fluid)
-        .min_by(|&a, &b| {
-            let d = |i: usize| (p.position[i][0] - 0.2).hypot(p.position[i][1] - 0.2);
-            d(a).total_cmp(&d(b))
-        })
-        .unwrap();
+    let fast = common::nearest_fluid(p, 0.2, 0.2);
     // Crowded toward one neighbour, so shifting moves it away; the rest of the water is still.
     p.position[fast][0] += 0.3 * 0.02;
     let u0 = Vector([2.0, 0.0]);
