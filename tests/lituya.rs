@@ -124,8 +124,19 @@ fn lituya_gravity_runs_through_the_impact_into_a_report() {
             "{name} starts at {first}"
         );
     }
+    let facts = report.run.expect("the report reads the run's summary");
+    assert!(facts.finished);
+    let reached = 14.0 - impact.time_s;
+    assert!(
+        (facts.reached_after_impact_s - reached).abs() < 1e-6,
+        "reached {} s after impact, the run's end is {reached} s after it",
+        facts.reached_after_impact_s
+    );
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("mean slide velocity at impact"));
+    assert!(md.contains(&format!(
+        "The run reached {reached:.1} s after impact (finished)"
+    )));
     assert!(out.join("entry_x-67.png").exists());
     std::fs::remove_dir_all(&out).unwrap();
 }

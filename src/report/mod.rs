@@ -49,7 +49,33 @@ pub struct Report {
     pub entry_thickness: Option<Peak>,
     /// Times the entry thickness rose above half its maximum: 1 for a coherent slide.
     pub entry_pulses: Option<usize>,
+    pub run: Option<RunFacts>,
     pub figures: Vec<String>,
+}
+
+/// How far the run behind the report got, and what it removed or reset to get there (from
+/// its `summary.json`), so that the report's numbers are read with them.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct RunFacts {
+    pub finished: bool,
+    pub error: Option<String>,
+    /// Simulated time reached after impact, prototype scale.
+    pub reached_after_impact_s: f64,
+    pub runaway_resets: usize,
+    pub escaped_particles: usize,
+}
+
+/// The run facts of `DIR/summary.json`, if it is there and readable.
+fn run_facts(dir: &Path, impact: &Impact, froude_scale: f64) -> Option<RunFacts> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let s: crate::run::Summary = serde_json::from_str(&text).ok()?;
+    Some(RunFacts {
+        finished: s.finished,
+        error: s.error,
+        reached_after_impact_s: s.simulated_time_s * froude_scale.sqrt() - impact.time_s,
+        runaway_resets: s.runaway_resets,
+        escaped_particles: s.escaped_particles,
+    })
 }
 
 fn peak(table: &Table, column: &str, x_column: Option<&str>) -> Option<Peak> {
@@ -115,6 +141,7 @@ pub fn write(dir: &Path) -> Result<Option<Report>> {
         write_markdown(dir, &report)?;
         return Ok(Some(report));
     };
+    report.run = run_facts(dir, &impact, case.output.froude_scale);
 
     // Every time series gets t = 0 at impact; profiles (several rows per time) are left alone.
     let time_series = [
@@ -350,6 +377,20 @@ fn write_markdown(dir: &Path, r: &Report) -> Result<()> {
         );
     }
     let _ = writeln!(md);
+    if let Some(run) = &r.run {
+        let end = match (&run.error, run.finished) {
+            (Some(e), _) => format!("stopped: {e}"),
+            (None, true) => "finished".to_string(),
+            (None, false) => "interrupted".to_string(),
+        };
+        let _ = writeln!(
+            md,
+            "The run reached {:.1} s after impact ({end}); {} velocities of runaway particles \
+             were reset (`solver.runaway_speed`) and {} fluid particles left the domain \
+             (`summary.json`).\n",
+            run.reached_after_impact_s, run.runaway_resets, run.escaped_particles
+        );
+    }
     for f in &r.figures {
         let _ = writeln!(md, "![{f}]({f})\n");
     }
