@@ -3,42 +3,13 @@
 
 mod common;
 
-use isph::case;
-use isph::simulation::Simulation;
 use isph::vector::Vector;
 
 /// Still water with one particle in its middle at 30 m/s, and a lone droplet far away at
 /// 30 m/s; returns the speeds of both after one step and the step's reset count.
 fn after_one_step(runaway_speed: f64) -> (f64, f64, usize) {
-    let text = r#"
-name = "runaways"
-[particles]
-dx = 0.02
-[time]
-end = 1.0
-[physics]
-gravity = [0.0, 0.0]
-[materials.water]
-density = 1000.0
-viscosity = 1.0e-3
-[domain]
-min = [-1.0, -1.0]
-max = [3.0, 3.0]
-[[fluid]]
-material = "water"
-shape = "rectangle"
-min = [0.0, 0.0]
-max = [0.4, 0.4]
-[[fluid]]
-material = "water"
-shape = "rectangle"
-min = [1.5, 1.5]
-max = [1.52, 1.52]
-velocity = { kind = "uniform", value = [0.0, 30.0] }
-"#;
     let overrides = [format!("solver.runaway_speed={runaway_speed}")];
-    let c = case::parse(text, "runaways", &overrides).unwrap();
-    let mut sim = Simulation::from_case(&c).unwrap();
+    let mut sim = common::still_water("runaways", Some(30.0), &overrides);
     let p = &mut sim.state.particles;
     let inside = common::nearest_fluid(p, 0.2, 0.2);
     p.velocity[inside] = Vector([30.0, 0.0]);

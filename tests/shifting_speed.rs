@@ -3,40 +3,11 @@
 
 mod common;
 
-use isph::case;
-use isph::simulation::Simulation;
-
-/// Still water with one particle displaced toward its neighbour, and a drop far away moving at
+/// Still water with one particle displaced toward its neighbour, and a droplet far away moving at
 /// 2 m/s that sets the fastest speed; no gravity, so nothing but shifting moves the still water.
 fn displacement_of_the_disordered_particle(speed: &str) -> f64 {
-    let text = r#"
-name = "shifting_speed"
-[particles]
-dx = 0.02
-[time]
-end = 1.0
-[physics]
-gravity = [0.0, 0.0]
-[materials.water]
-density = 1000.0
-viscosity = 1.0e-3
-[domain]
-min = [-0.5, -0.5]
-max = [1.5, 1.5]
-[[fluid]]
-material = "water"
-shape = "rectangle"
-min = [0.0, 0.0]
-max = [0.4, 0.4]
-[[fluid]]
-material = "water"
-shape = "rectangle"
-min = [1.0, 1.0]
-max = [1.02, 1.02]
-velocity = { kind = "uniform", value = [0.0, 2.0] }
-"#;
-    let c = case::parse(text, "shifting_speed", &[format!("shifting.speed={speed}")]).unwrap();
-    let mut sim = Simulation::from_case(&c).unwrap();
+    let overrides = [format!("shifting.speed={speed}")];
+    let mut sim = common::still_water("shifting_speed", Some(2.0), &overrides);
     let p = &mut sim.state.particles;
     let centre = common::nearest_fluid(p, 0.2, 0.2);
     let id = p.id[centre];

@@ -5,36 +5,13 @@
 
 mod common;
 
-use isph::case;
 use isph::physics::{free_surface, gradient, shifting, walls};
-use isph::simulation::Simulation;
 use isph::vector::Vector;
 
 /// Speed after one shift of a 2 m/s particle crowded toward a neighbour in still water.
 fn speed_after_the_shift(limit: bool) -> f64 {
-    let text = r#"
-name = "taylor_limiter"
-[particles]
-dx = 0.02
-[time]
-end = 1.0
-[physics]
-gravity = [0.0, 0.0]
-[materials.water]
-density = 1000.0
-viscosity = 1.0e-3
-[domain]
-min = [-0.5, -0.5]
-max = [1.0, 1.0]
-[[fluid]]
-material = "water"
-shape = "rectangle"
-min = [0.0, 0.0]
-max = [0.4, 0.4]
-"#;
     let overrides = [format!("shifting.limit_taylor={limit}")];
-    let c = case::parse(text, "taylor_limiter", &overrides).unwrap();
-    let mut sim = Simulation::from_case(&c).unwrap();
+    let mut sim = common::still_water("taylor_limiter", None, &overrides);
     let dt = 1e-3;
     let s = &mut sim.state;
     let p = &mut s.particles;
