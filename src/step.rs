@@ -463,6 +463,8 @@ pub fn step<const D: usize>(
         turbulence::shift(s, pairs, &ws.correction, &ws.shifts);
     }
     seconds.shifting += laps.lap();
+    // Beyond the paper, off unless the case sets `solver.runaway_speed`: at the end of the step,
+    // so that the next step's CFL limit does not see a particle the projection threw.
     let runaway_resets = runaways::reset(s, &ws.neighbours.pairs);
 
     check_finite(s)?;

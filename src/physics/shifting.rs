@@ -104,7 +104,7 @@ fn shift_of<const D: usize>(
 /// component, within the range of f and of the `neighbours`' values it was taken from (the
 /// limiter of Barth & Jespersen 1989). Without it, a particle faster than the cluster it is
 /// shifted away from is extrapolated to a still higher speed, by a factor 1 + D|∇C|² a step
-/// whatever Δt is: one such particle ran away at ×1.26 a step in the Lituya case.
+/// whatever Δt is: ×1.11 a step for a particle traced in the Lituya case.
 pub fn limit_increment<const N: usize>(
     own: Vector<N>,
     increment: Vector<N>,
