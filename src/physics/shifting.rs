@@ -132,8 +132,8 @@ pub fn limit_increment<const N: usize>(
 }
 
 /// Shifts fluid particles and Taylor-corrects their velocity (limited with `limit_taylor`);
-/// the shifts are left in `shifts` for the other corrected fields, the velocity increments in
-/// `increments`. `pairs` and `grad_u` are at the current (unshifted) positions; `div_position`
+/// the shifts are left in `shifts` for the other corrected fields (`increments` is scratch for
+/// the limited velocity increments). `pairs` and `grad_u` are at the current (unshifted) positions; `div_position`
 /// must be current too.
 pub fn apply<const D: usize>(
     s: &mut State<D>,
@@ -156,24 +156,26 @@ pub fn apply<const D: usize>(
             Vector::zero()
         }
     }));
+    // The limited increments need the neighbours' unshifted velocities, hence a pass of their
+    // own; the plain ones are applied in place.
+    let limit = s.settings.shifting_limit_taylor;
     increments.clear();
-    increments.par_extend((0..s.particles.len()).into_par_iter().map(|i| {
-        let p = &s.particles;
-        if p.kind[i] != Kind::Fluid {
-            return Vector::zero();
-        }
-        let increment = grad_u[i].mul_vec(&shifts[i]);
-        if !s.settings.shifting_limit_taylor {
-            return increment;
-        }
-        // The values ∇u was taken from (`gradient::vector_gradient`).
-        let seen = pairs
-            .range(i)
-            .map(|k| pairs.neighbour[k] as usize)
-            .filter(|&j| free_surface::fills(p, j))
-            .map(|j| walls::velocity_seen_by(s, i, j));
-        limit_increment(p.velocity[i], increment, seen)
-    }));
+    if limit {
+        increments.par_extend((0..s.particles.len()).into_par_iter().map(|i| {
+            let p = &s.particles;
+            if p.kind[i] != Kind::Fluid {
+                return Vector::zero();
+            }
+            let increment = grad_u[i].mul_vec(&shifts[i]);
+            // The values ∇u was taken from (`gradient::vector_gradient`).
+            let seen = pairs
+                .range(i)
+                .map(|k| pairs.neighbour[k] as usize)
+                .filter(|&j| free_surface::fills(p, j))
+                .map(|j| walls::velocity_seen_by(s, i, j));
+            limit_increment(p.velocity[i], increment, seen)
+        }));
+    }
     let domain = s.domain;
     let p = &mut s.particles;
     p.position
@@ -183,7 +185,11 @@ pub fn apply<const D: usize>(
         .for_each(|(i, (x, u))| {
             *x += shifts[i];
             domain.wrap(x);
-            *u += increments[i];
+            *u += if limit {
+                increments[i]
+            } else {
+                grad_u[i].mul_vec(&shifts[i])
+            };
         });
     let max = shifts.iter().map(|d| d.norm()).fold(0.0, f64::max);
     ShiftStats {
