@@ -48,7 +48,9 @@ enum Command {
     },
     /// Run a validation against its reference and write metrics and plots.
     Validate {
-        /// One of: operators, hydrostatic, poiseuille, couette, taylor_green, dam_break, all.
+        /// One of: operators, hydrostatic, poiseuille, couette, taylor_green, dam_break,
+        /// non_newtonian_channel, two_phase, bingham, piston, free_slip_slope,
+        /// turbulent_channel, laminar_limit, all.
         name: String,
         /// Output folder (default: validation/results/<name>).
         #[arg(long)]

@@ -13,7 +13,7 @@ use crate::physics::timestep::Limit;
 use crate::probes::{ProbeProgress, Probes};
 use crate::simulation::Simulation;
 use crate::state::State;
-use crate::step::StepError;
+use crate::step::{StageSeconds, StepError};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -101,6 +101,9 @@ pub struct Summary {
     /// Share of the step time spent in the PPE (assembly, solve, correction).
     pub ppe_time_fraction: f64,
     pub neighbour_time_fraction: f64,
+    /// Wall seconds of the steps by stage (`stage_seconds.total` is all of them).
+    #[serde(default)]
+    pub stage_seconds: StageSeconds,
     pub time_step: TimeStepHistory,
     /// Relative change of the total fluid mass since the start.
     pub mass_error: f64,
@@ -221,9 +224,9 @@ struct Totals {
     strain_before: f64,
     #[serde(default)]
     strain_after: f64,
-    ppe_seconds: f64,
-    neighbour_seconds: f64,
-    step_seconds: f64,
+    /// Wall seconds of every step, by stage.
+    #[serde(default)]
+    stages: StageSeconds,
     /// Wall-clock seconds of the sessions before the last restart.
     earlier_wall_seconds: f64,
     mass0: f64,
@@ -242,21 +245,22 @@ impl Totals {
     ) {
         let steps = summary.steps.max(1) as f64;
         let share = |seconds: f64| {
-            if self.step_seconds > 0.0 {
-                seconds / self.step_seconds
+            if self.stages.total > 0.0 {
+                seconds / self.stages.total
             } else {
                 0.0
             }
         };
         summary.simulated_time_s = s.time;
         summary.wall_time_s = self.earlier_wall_seconds + started.elapsed().as_secs_f64();
-        summary.time_per_step_s = self.step_seconds / steps;
+        summary.time_per_step_s = self.stages.total / steps;
         summary.particle_steps_per_s = share(s.particles.len() as f64 * steps);
         summary.ppe_iterations_mean = self.iterations as f64 / steps;
         summary.health.strain_before_mean = self.strain_before / steps;
         summary.health.strain_after_mean = self.strain_after / steps;
-        summary.ppe_time_fraction = share(self.ppe_seconds);
-        summary.neighbour_time_fraction = share(self.neighbour_seconds);
+        summary.ppe_time_fraction = share(self.stages.pressure);
+        summary.neighbour_time_fraction = share(self.stages.neighbours);
+        summary.stage_seconds = self.stages;
         summary.time_step.mean_s = s.time / steps;
         summary.time_step.limited_by = self.limits.clone();
         let (mass, volume) = fluid_totals(s, pairs);
@@ -354,6 +358,13 @@ pub fn run(
             summary.restarts += 1;
             let mut totals = progress.totals.clone();
             totals.earlier_wall_seconds = summary.wall_time_s;
+            if totals.stages.total == 0.0 {
+                // A checkpoint from before the stage split kept only these three figures.
+                let t = &mut totals.stages;
+                t.total = summary.time_per_step_s * summary.steps as f64;
+                t.pressure = summary.ppe_time_fraction * t.total;
+                t.neighbours = summary.neighbour_time_fraction * t.total;
+            }
             (summary, totals, Some(progress))
         }
         None => (
@@ -513,9 +524,7 @@ pub fn run(
         }
         summary.ppe_iterations_max = summary.ppe_iterations_max.max(stats.ppe.iterations);
         summary.ppe_residual_max = summary.ppe_residual_max.max(stats.ppe.relative_residual);
-        totals.ppe_seconds += stats.seconds.pressure;
-        totals.neighbour_seconds += stats.seconds.neighbours;
-        totals.step_seconds += stats.seconds.total;
+        totals.stages.add(&stats.seconds);
         let h = &mut summary.time_step;
         h.min_s = h.min_s.min(stats.dt);
         h.max_s = h.max_s.max(stats.dt);

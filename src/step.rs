@@ -81,7 +81,7 @@ pub struct StepStats {
 
 /// Wall-clock seconds spent in a step and in each of its stages; the stages sum to `total`
 /// up to the bookkeeping between them (escape checks, reordering, predictor, checks).
-#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct StageSeconds {
     pub total: f64,
     /// Both neighbour-list rebuilds (at r* and, for shifting, at rⁿ⁺¹).
@@ -295,6 +295,21 @@ pub fn reorder<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>) -> Resul
     Ok(())
 }
 
+/// The step toward a target `remaining` seconds away, given the step the limits allow: the
+/// target in one step if it is that close, in two equal steps if it is within two, so the run
+/// never ends on a sliver. A sliver (10⁻⁷ s after steps of 3 × 10⁻⁴ s, as the Lituya case
+/// restarted to 2.75 s produced) multiplies the velocity the density-invariant source imposes
+/// by the ratio of the two steps and throws the fluid.
+pub fn landing_step(allowed: f64, remaining: f64) -> f64 {
+    if remaining <= allowed {
+        remaining
+    } else if remaining < 2.0 * allowed {
+        0.5 * remaining
+    } else {
+        allowed
+    }
+}
+
 /// Advances the state by one step of at most `max_dt` (used to land on the end time).
 pub fn step<const D: usize>(
     s: &mut State<D>,
@@ -328,7 +343,7 @@ pub fn step<const D: usize>(
             limit,
         });
     }
-    dt = dt.min(max_dt);
+    dt = landing_step(dt, max_dt);
     remove_escaped(s, dt)?;
     // Wall velocities within the step are those at its end, the state the projection aims for.
     s.wall_clock = s.time + dt;
@@ -545,6 +560,17 @@ mod tests {
         crate::case::build(&crate::case::parse(text, "pool", &[]).unwrap())
             .unwrap()
             .0
+    }
+
+    #[test]
+    fn the_last_two_steps_share_the_remaining_time() {
+        assert_eq!(landing_step(0.01, 0.5), 0.01);
+        assert_eq!(landing_step(0.01, 0.004), 0.004);
+        // 0.0100001 s left: two steps of 0.00500005 s, not 0.01 s and 10⁻⁷ s.
+        let first = landing_step(0.01, 0.0100001);
+        assert!((first - 0.00500005).abs() < 1e-15);
+        let rest = 0.0100001 - first;
+        assert_eq!(landing_step(0.01, rest), rest);
     }
 
     #[test]

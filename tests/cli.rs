@@ -75,6 +75,24 @@ fn a_run_writes_frames_probes_and_a_summary() {
     assert!(summary["steps"].as_u64().unwrap() > 0);
     assert!(summary["ppe_iterations_mean"].as_f64().unwrap() > 0.0);
     assert!(summary["time_step"]["limited_by"].is_object());
+    // The stage split accounts for the step time (the rest is bookkeeping between stages).
+    let stages = &summary["stage_seconds"];
+    let stage = |k: &str| stages[k].as_f64().unwrap();
+    let parts: f64 = [
+        "neighbours",
+        "kernel_sums",
+        "turbulence",
+        "viscous",
+        "pressure",
+        "shifting",
+    ]
+    .iter()
+    .map(|k| stage(k))
+    .sum();
+    assert!(
+        parts > 0.5 * stage("total") && parts <= stage("total") && stage("ppe_solve") > 0.0,
+        "{stages}"
+    );
     let health = &summary["health"];
     let spacing = health["min_spacing_dx"].as_f64().unwrap();
     assert!(spacing > 0.5 && spacing <= 1.0, "{health}");
@@ -453,4 +471,38 @@ fn water_at_rest_reports_an_ordered_lattice_and_no_strain() {
         "{health}"
     );
     assert!(health["max_speed_m_s"].as_f64().unwrap() < 1e-3, "{health}");
+}
+
+#[test]
+fn a_run_lands_on_its_end_time_without_a_sliver_of_a_step() {
+    // Still water steps at the 0.01 s cap; 10⁻⁷ s past the tenth step, the last two steps share
+    // the remaining 0.0100001 s instead of ending on a step of 10⁻⁷ s.
+    let out = temp("landing");
+    let o = isph(&[
+        "run",
+        "cases/hydrostatic.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "time.end=0.1000001",
+        "--set",
+        "particles.dx=0.05",
+        "--set",
+        "output.interval=0.1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = summary_of(&out);
+    let steps = &summary["time_step"];
+    assert_eq!(summary["steps"], 11, "{summary}");
+    assert!(steps["min_s"].as_f64().unwrap() > 0.005, "{steps}");
+    assert!((summary["simulated_time_s"].as_f64().unwrap() - 0.1000001).abs() < 1e-12);
+}
+
+#[test]
+fn validate_help_names_every_validation() {
+    let o = isph(&["validate", "--help"]);
+    let help = String::from_utf8_lossy(&o.stdout);
+    for name in isph::validate::NAMES {
+        assert!(help.contains(name), "{name} missing from:\n{help}");
+    }
 }
