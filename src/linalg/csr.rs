@@ -34,14 +34,29 @@ impl CsrMatrix {
         y.par_iter_mut()
             .with_min_len(1024)
             .enumerate()
-            .for_each(|(r, yr)| {
-                let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
-                let mut s = 0.0;
-                for k in a..b {
-                    s += self.val[k] * x[self.col[k] as usize];
-                }
-                *yr = s;
-            });
+            .for_each(|(r, yr)| *yr = self.row_dot(r, x));
+    }
+
+    /// Row r of A times x. Four partial sums: one running sum would make every product wait
+    /// for the previous addition, and these rows (about 45 entries in a 2D PPE) fit in cache,
+    /// so that wait, not memory, set the speed.
+    #[inline]
+    fn row_dot(&self, r: usize, x: &[f64]) -> f64 {
+        let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
+        let (val, col) = (&self.val[a..b], &self.col[a..b]);
+        let mut sums = [0.0; 4];
+        let (val4, col4) = (val.chunks_exact(4), col.chunks_exact(4));
+        let (val_rest, col_rest) = (val4.remainder(), col4.remainder());
+        for (v, c) in val4.zip(col4) {
+            for l in 0..4 {
+                sums[l] += v[l] * x[c[l] as usize];
+            }
+        }
+        let mut s = (sums[0] + sums[1]) + (sums[2] + sums[3]);
+        for (v, &c) in val_rest.iter().zip(col_rest) {
+            s += v * x[c as usize];
+        }
+        s
     }
 
     /// The diagonal (zero where a row has no diagonal entry).
