@@ -44,7 +44,7 @@ pub enum RunError {
     },
     #[error("{0}")]
     Setup(String),
-    #[error("{0}")]
+    #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
     #[error("the run stopped: {cause} (last good frame and summary are in {out})")]
     Step { cause: StepError, out: PathBuf },
@@ -482,12 +482,15 @@ pub fn run(
     };
 
     catch_stop_signals();
-    let mut interrupted = false;
+    let (mut interrupted, mut stop_requested) = (false, false);
     let result = loop {
         if sim.state.time >= end * (1.0 - 1e-12) {
             break Ok(());
         }
-        if STOP_REQUESTED.swap(false, std::sync::atomic::Ordering::SeqCst) {
+        stop_requested |= STOP_REQUESTED.swap(false, std::sync::atomic::Ordering::SeqCst);
+        // A signal stops the run at the first step after which a run continued from its
+        // checkpoint makes the same steps (at most `solver.multigrid_reuse` − 1 steps on).
+        if stop_requested && sim.can_stop_exactly() {
             interrupted = true;
             break Ok(());
         }
@@ -572,6 +575,7 @@ pub fn run(
                 (next_frame, next_probe, next_checkpoint),
             );
             save_checkpoint(&out, case, &sim.state, &p).map_err(io)?;
+            sim.forget_preconditioners();
         }
         progress_bar.set_position((1000.0 * sim.state.time / end) as u64);
         progress_bar.set_message(format!(

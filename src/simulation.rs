@@ -36,6 +36,21 @@ impl<const D: usize> Simulation<D> {
         rayon::scope(|_| step::step(state, ws, max_dt))
     }
 
+    /// Drops what the solvers keep between steps only for speed (the PPE's multigrid
+    /// hierarchy), so that the next step is the one a run continued from a checkpoint of this
+    /// state makes.
+    pub fn forget_preconditioners(&mut self) {
+        self.ws.ppe.forget_hierarchy();
+    }
+
+    /// Whether the next step builds its PPE hierarchy anew, so that a run continued from a
+    /// checkpoint of this state (which starts without one) makes the same steps.
+    pub fn can_stop_exactly(&self) -> bool {
+        self.ws
+            .ppe
+            .will_rebuild_hierarchy(self.state.settings.multigrid_reuse)
+    }
+
     /// Steps until the time reaches `t` exactly (the last step is shortened).
     pub fn advance_to(&mut self, t: f64) -> Result<(), StepError> {
         while self.state.time < t * (1.0 - 1e-12) {

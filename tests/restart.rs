@@ -199,6 +199,12 @@ fn checkpoints_of_other_cases_and_damaged_ones_are_refused() {
     let o = run(&out, &extra, 2);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("another case"), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o).matches("another case").count(),
+        1,
+        "said twice: {}",
+        stderr(&o)
+    );
 
     // A flipped byte, and a truncated file.
     let good = std::fs::read(&checkpoint).unwrap();

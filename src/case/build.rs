@@ -268,6 +268,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         runaway_speed: case.solver.runaway_speed,
         kernel_correction: case.solver.kernel_correction,
         ppe_preconditioner: case.solver.preconditioner,
+        multigrid_reuse: case.solver.multigrid_reuse,
         ppe_max_iterations: case.solver.max_iterations,
         cfl: t.cfl,
         viscous_number: t.viscous_number,

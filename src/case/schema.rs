@@ -128,6 +128,9 @@ pub struct SolverSettings {
     /// Preconditioner of the PPE's BiCGSTAB: `jacobi` or `amg` (smoothed-aggregation multigrid).
     #[serde(default = "defaults::ppe_preconditioner")]
     pub preconditioner: crate::linalg::Preconditioner,
+    /// Consecutive steps one multigrid hierarchy serves the PPE (1: rebuilt every step).
+    #[serde(default = "defaults::multigrid_reuse")]
+    pub multigrid_reuse: usize,
 }
 
 impl Default for SolverSettings {
@@ -140,6 +143,7 @@ impl Default for SolverSettings {
             runaway_speed: 0.0,
             kernel_correction: true,
             preconditioner: defaults::ppe_preconditioner(),
+            multigrid_reuse: defaults::multigrid_reuse(),
         }
     }
 }
@@ -609,6 +613,9 @@ pub mod defaults {
     }
     pub fn tolerance() -> f64 {
         1e-6
+    }
+    pub fn multigrid_reuse() -> usize {
+        5
     }
     pub fn ppe_preconditioner() -> crate::linalg::Preconditioner {
         crate::linalg::Preconditioner::Amg

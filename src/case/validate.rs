@@ -91,6 +91,12 @@ pub fn check(c: &Case) -> Vec<String> {
             c.solver.density_relaxation_time
         ));
     }
+    if c.solver.multigrid_reuse == 0 {
+        p.push(
+            "solver.multigrid_reuse = 0: must be at least 1 (the steps one hierarchy serves)"
+                .into(),
+        );
+    }
     if !(c.solver.runaway_speed >= 0.0 && c.solver.runaway_speed.is_finite()) {
         p.push(format!(
             "solver.runaway_speed = {}: must be a speed ≥ 0 m/s (0: off)",

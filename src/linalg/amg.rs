@@ -63,6 +63,7 @@ enum Coarsest {
 /// The multigrid hierarchy of one matrix (the finest level's matrix is passed to `apply`).
 #[derive(Debug)]
 pub struct Amg {
+    rows: usize,
     levels: Vec<Level>,
     coarsest: Coarsest,
 }
@@ -103,7 +104,36 @@ impl Amg {
                 coarse_x: vec![0.0; count],
             });
         };
-        Self { levels, coarsest }
+        Self {
+            rows: a.rows(),
+            levels,
+            coarsest,
+        }
+    }
+
+    /// Unknowns of the finest level.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Takes the finest smoother (D⁻¹ and its damping) from `a`, a matrix of the same size
+    /// as the one the hierarchy was built from: a row that turned into a Dirichlet row (a
+    /// particle now at the free surface) then smooths with its own diagonal. The transfer
+    /// operators and coarse levels stay those of the old matrix.
+    pub fn refresh_smoother(&mut self, a: &CsrMatrix) {
+        let (inv_diag, omega) = jacobi_of(a);
+        match (self.levels.first_mut(), &mut self.coarsest) {
+            (Some(level), _) => (level.inv_diag, level.omega) = (inv_diag, omega),
+            (
+                None,
+                Coarsest::Jacobi {
+                    inv_diag: d,
+                    omega: w,
+                    ..
+                },
+            ) => (*d, *w) = (inv_diag, omega),
+            (None, Coarsest::Lu { .. }) => *self = Amg::new(a),
+        }
     }
 
     /// Number of levels, the directly solved one included.

@@ -53,6 +53,10 @@ pub enum Preconditioner {
 #[derive(Default, Debug)]
 pub struct BiCgStab {
     pub preconditioner: Preconditioner,
+    /// Keep the multigrid hierarchy of the previous solve, only its finest smoother refreshed,
+    /// when the matrix has the same size: for a matrix whose rows stand for the same unknowns
+    /// and which changed little (the next step's PPE). Cleared by every solve.
+    pub reuse_hierarchy: bool,
     amg: Option<Amg>,
     r: Vec<f64>,
     r_hat: Vec<f64>,
@@ -101,9 +105,14 @@ impl BiCgStab {
             return Err(SolveError::ZeroDiagonal { row });
         }
         self.inv_diag.par_iter_mut().for_each(|d| *d = 1.0 / *d);
-        self.amg = match self.preconditioner {
-            Preconditioner::Jacobi => None,
-            Preconditioner::Amg => Some(Amg::new(a)),
+        let reuse = std::mem::take(&mut self.reuse_hierarchy);
+        self.amg = match (self.preconditioner, self.amg.take()) {
+            (Preconditioner::Jacobi, _) => None,
+            (Preconditioner::Amg, Some(mut kept)) if reuse && kept.rows() == n => {
+                kept.refresh_smoother(a);
+                Some(kept)
+            }
+            (Preconditioner::Amg, _) => Some(Amg::new(a)),
         };
 
         let b_norm = norm(b);
@@ -398,5 +407,46 @@ mod tests {
             .solve(&z, &[1.0, 1.0], &mut [0.0, 0.0], 1e-8, 10)
             .unwrap_err();
         assert_eq!(err, SolveError::ZeroDiagonal { row: 0 });
+    }
+
+    #[test]
+    fn a_kept_multigrid_hierarchy_still_solves_the_next_matrix() {
+        // The next "step": the same pattern, values changed by 10 %, and one row turned into a
+        // Dirichlet row (a particle now at the free surface).
+        let a = laplacian(60, 0.1);
+        let mut next = a.clone();
+        for (k, v) in next.val.iter_mut().enumerate() {
+            *v *= 1.0 + 0.1 * ((k * 37 % 11) as f64 / 10.0 - 0.5);
+        }
+        for k in next.row_start[1000] as usize..next.row_start[1001] as usize {
+            next.val[k] = if next.col[k] == 1000 { 1.0 } else { 0.0 };
+        }
+        let n = 3600;
+        let b: Vec<f64> = (0..n)
+            .map(|k| ((k * 7919) % 101) as f64 / 101.0 - 0.5)
+            .collect();
+        let mut solver = BiCgStab {
+            preconditioner: Preconditioner::Amg,
+            ..Default::default()
+        };
+        let mut x = vec![0.0; n];
+        solver.solve(&a, &b, &mut x, 1e-8, 500).unwrap();
+        let fresh = BiCgStab {
+            preconditioner: Preconditioner::Amg,
+            ..Default::default()
+        }
+        .solve(&next, &b, &mut vec![0.0; n], 1e-8, 500)
+        .unwrap();
+        solver.reuse_hierarchy = true;
+        let mut x = vec![0.0; n];
+        let kept = solver.solve(&next, &b, &mut x, 1e-8, 500).unwrap();
+        assert!(kept.relative_residual <= 1e-8);
+        assert!(
+            kept.iterations <= fresh.iterations + 2,
+            "kept {} against fresh {} iterations",
+            kept.iterations,
+            fresh.iterations
+        );
+        assert!(!solver.reuse_hierarchy, "the flag serves one solve");
     }
 }
