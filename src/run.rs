@@ -659,7 +659,7 @@ pub fn estimate(case: &Case, s: &State<2>) -> Estimate {
         dt: initial_dt,
         limit: initial_limit,
         ..
-    } = crate::physics::timestep::choose(s);
+    } = crate::physics::timestep::choose(s, None);
     let p = &s.particles;
     let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
     let (lo, hi) = fluid

@@ -138,6 +138,8 @@ pub struct Settings {
     pub ppe_max_iterations: usize,
     /// Time-step coefficients: CFL, viscous, body force.
     pub cfl: f64,
+    /// CFL coefficient of a fluid particle with no neighbour (a droplet in free flight).
+    pub droplet_cfl: f64,
     pub viscous_number: f64,
     pub force_number: f64,
     pub dt_max: f64,

@@ -333,7 +333,7 @@ pub fn step<const D: usize>(
         mut dt,
         limit,
         max_speed,
-    } = timestep::choose(s);
+    } = timestep::choose(s, Some(&ws.neighbours.pairs));
     if dt < s.settings.dt_min {
         return Err(StepError::TimeStepCollapse {
             step: step_no,

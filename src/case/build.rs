@@ -271,6 +271,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         multigrid_reuse: case.solver.multigrid_reuse,
         ppe_max_iterations: case.solver.max_iterations,
         cfl: t.cfl,
+        droplet_cfl: t.droplet_cfl.unwrap_or(t.cfl),
         viscous_number: t.viscous_number,
         force_number: t.force_number,
         dt_max: t.dt_max,

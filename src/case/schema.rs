@@ -62,6 +62,10 @@ pub struct TimeSettings {
     pub end: f64,
     #[serde(default = "defaults::cfl")]
     pub cfl: f64,
+    /// The CFL coefficient of a droplet in free flight (no neighbour within the kernel
+    /// support); unset, `cfl` (the paper's rule).
+    #[serde(default)]
+    pub droplet_cfl: Option<f64>,
     #[serde(default = "defaults::viscous_number")]
     pub viscous_number: f64,
     #[serde(default = "defaults::force_number")]

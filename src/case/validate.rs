@@ -73,6 +73,14 @@ pub fn check(c: &Case) -> Vec<String> {
             c.output.probe_interval
         ));
     }
+    if let Some(d) = c.time.droplet_cfl
+        && !(d >= c.time.cfl && d <= 1.0)
+    {
+        p.push(format!(
+            "time.droplet_cfl = {d}: must be between time.cfl ({}) and 1 (a droplet may move at most h in a step)",
+            c.time.cfl
+        ));
+    }
     if !(c.output.froude_scale > 0.0 && c.output.froude_scale.is_finite()) {
         p.push(format!(
             "output.froude_scale = {}: must be a positive length ratio (1: no scaling)",
