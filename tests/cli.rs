@@ -21,6 +21,15 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// `isph run CASE --out OUT --set S ...`.
+fn run_case(case: &str, out: &Path, sets: &[&str]) -> Output {
+    let mut args = vec!["run", case, "--out", out.to_str().unwrap()];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    isph(&args)
+}
+
 /// A run's `summary.json`, parsed.
 fn summary_of(out: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
@@ -43,18 +52,15 @@ fn every_case_file_checks() {
 #[test]
 fn a_run_writes_frames_probes_and_a_summary() {
     let out = temp("run");
-    let o = isph(&[
-        "run",
+    let o = run_case(
         "cases/dam_break.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
-        "time.end=0.02",
-        "--set",
-        "output.interval=0.01",
-        "--set",
-        "particles.dx=0.0146",
-    ]);
+        &out,
+        &[
+            "time.end=0.02",
+            "output.interval=0.01",
+            "particles.dx=0.0146",
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let pvd = std::fs::read_to_string(out.join("particles.pvd")).unwrap();
     assert_eq!(pvd.matches("<DataSet").count(), 3, "{pvd}");
@@ -447,18 +453,11 @@ fn bench_times_variants_side_by_side_and_rejects_a_bad_one() {
 #[test]
 fn water_at_rest_reports_an_ordered_lattice_and_no_strain() {
     let out = temp("health");
-    let o = isph(&[
-        "run",
+    let o = run_case(
         "cases/hydrostatic.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
-        "time.end=0.3",
-        "--set",
-        "particles.dx=0.05",
-        "--set",
-        "output.interval=0.3",
-    ]);
+        &out,
+        &["time.end=0.3", "particles.dx=0.05", "output.interval=0.3"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let summary = summary_of(&out);
     let health = &summary["health"];
@@ -478,18 +477,15 @@ fn a_run_lands_on_its_end_time_without_a_sliver_of_a_step() {
     // Still water steps at the 0.01 s cap; 10⁻⁷ s past the tenth step, the last two steps share
     // the remaining 0.0100001 s instead of ending on a step of 10⁻⁷ s.
     let out = temp("landing");
-    let o = isph(&[
-        "run",
+    let o = run_case(
         "cases/hydrostatic.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
-        "time.end=0.1000001",
-        "--set",
-        "particles.dx=0.05",
-        "--set",
-        "output.interval=0.1",
-    ]);
+        &out,
+        &[
+            "time.end=0.1000001",
+            "particles.dx=0.05",
+            "output.interval=0.1",
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let summary = summary_of(&out);
     let steps = &summary["time_step"];
