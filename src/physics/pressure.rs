@@ -203,6 +203,34 @@ fn regularise_pure_neumann(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &m
     }
 }
 
+/// Multiplies the wall and Dirichlet rows, whose entries are pure numbers (1 and the
+/// extrapolation weights), by the mean diagonal of the Laplacian rows, whose entries scale like
+/// 1/(ρh²). The solution is the same, but unscaled the two kinds of rows differ by 1/(ρh²):
+/// about 7 in the 1:675 Lituya experiment and 2 × 10⁻⁵ at its field scale, where the multigrid
+/// then judged every wall coupling weak and the PPE took 90 iterations a step instead of 8.
+fn scale_algebraic_rows(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &mut [f64]) {
+    let diagonal = matrix.diagonal();
+    let (sum, count) = row_kind
+        .iter()
+        .zip(&diagonal)
+        .filter(|(kind, _)| **kind == RowKind::Fluid)
+        .fold((0.0, 0usize), |(s, n), (_, d)| (s + d, n + 1));
+    if count == 0 || sum.is_nan() || sum <= 0.0 {
+        return;
+    }
+    let scale = sum / count as f64;
+    for (r, kind) in row_kind.iter().enumerate() {
+        if *kind != RowKind::Fluid {
+            let (a, b) = (
+                matrix.row_start[r] as usize,
+                matrix.row_start[r + 1] as usize,
+            );
+            matrix.val[a..b].iter_mut().for_each(|v| *v *= scale);
+            rhs[r] *= scale;
+        }
+    }
+}
+
 /// α = ½(1 − cos(π(∇·r − threshold)/band)) inside the band above the threshold, 1 beyond it.
 fn surface_ramp(div_position: f64, threshold: f64, band: f64) -> f64 {
     if band <= 0.0 || div_position >= threshold + band {
@@ -502,6 +530,7 @@ impl<const D: usize> Ppe<D> {
         };
 
         self.matrix.assemble(rows, &mut self.rhs, build_row);
+        scale_algebraic_rows(&self.row_kind, &mut self.matrix, &mut self.rhs);
         if pure_neumann {
             regularise_pure_neumann(&self.row_kind, &mut self.matrix, &mut self.rhs);
         }
