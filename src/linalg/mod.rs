@@ -4,9 +4,11 @@
 pub mod amg;
 pub mod bicgstab;
 pub mod csr;
+pub mod hierarchy_age;
 #[cfg(test)]
 pub mod test_matrices;
 pub mod vectors;
 
 pub use bicgstab::{BiCgStab, Preconditioner, SolveError, SolveReport};
 pub use csr::CsrMatrix;
+pub use hierarchy_age::HierarchyAge;
