@@ -228,6 +228,24 @@ fn bad_input_gets_a_message_naming_the_problem() {
         &["check", "cases/hydrostatic.toml", "--set", "novalue"],
         &["key=value"],
     );
+    check_error(
+        &[
+            "check",
+            "cases/hydrostatic.toml",
+            "--set",
+            "solver.multigrid_reuse=0",
+        ],
+        &["solver.multigrid_reuse", "at least 1"],
+    );
+    check_error(
+        &[
+            "check",
+            "cases/hydrostatic.toml",
+            "--set",
+            "time.droplet_cfl=2",
+        ],
+        &["time.droplet_cfl", "between"],
+    );
     check_error(&["check", "cases/missing.toml"], &["cannot read"]);
 }
 
