@@ -358,13 +358,6 @@ pub fn run(
             summary.restarts += 1;
             let mut totals = progress.totals.clone();
             totals.earlier_wall_seconds = summary.wall_time_s;
-            if totals.stages.total == 0.0 {
-                // A checkpoint from before the stage split kept only these three figures.
-                let t = &mut totals.stages;
-                t.total = summary.time_per_step_s * summary.steps as f64;
-                t.pressure = summary.ppe_time_fraction * t.total;
-                t.neighbours = summary.neighbour_time_fraction * t.total;
-            }
             (summary, totals, Some(progress))
         }
         None => (
