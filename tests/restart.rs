@@ -9,11 +9,13 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 const CASE: &str = "cases/dam_break.toml";
-/// A coarse dam break to 0.3 s: a few hundred steps, frames every 0.05 s.
-const SETS: [&str; 3] = [
+/// A coarse dam break to 0.3 s: a few hundred steps, frames every 0.05 s; with the PPE's
+/// multigrid hierarchy kept for up to 5 steps, which a restart must reproduce too.
+const SETS: [&str; 4] = [
     "particles.dx=0.0146",
     "time.end=0.3",
     "output.interval=0.05",
+    "solver.multigrid_reuse=5",
 ];
 
 fn temp(name: &str) -> PathBuf {

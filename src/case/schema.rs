@@ -619,7 +619,7 @@ pub mod defaults {
         1e-6
     }
     pub fn multigrid_reuse() -> usize {
-        5
+        1
     }
     pub fn ppe_preconditioner() -> crate::linalg::Preconditioner {
         crate::linalg::Preconditioner::Amg
