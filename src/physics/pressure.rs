@@ -160,12 +160,13 @@ fn regularise_pure_neumann(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &m
 /// about 7 in the 1:675 Lituya experiment and 2 × 10⁻⁵ at its field scale, where the multigrid
 /// then judged every wall coupling weak and the PPE took 90 iterations a step instead of 8.
 fn scale_algebraic_rows(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &mut [f64]) {
-    let diagonal = matrix.diagonal();
-    let (sum, count) = row_kind
-        .iter()
-        .zip(&diagonal)
-        .filter(|(kind, _)| **kind == RowKind::Fluid)
-        .fold((0.0, 0usize), |(s, n), (_, d)| (s + d, n + 1));
+    let row = |r: usize| matrix.row_start[r] as usize..matrix.row_start[r + 1] as usize;
+    let (sum, count) = (0..row_kind.len())
+        .filter(|&r| row_kind[r] == RowKind::Fluid)
+        .fold((0.0, 0usize), |(s, n), r| {
+            let diagonal = row(r).find(|&k| matrix.col[k] as usize == r);
+            (s + diagonal.map_or(0.0, |k| matrix.val[k]), n + 1)
+        });
     if count == 0 || sum.is_nan() || sum <= 0.0 {
         return;
     }
