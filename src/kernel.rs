@@ -25,27 +25,53 @@ impl<const D: usize> Quintic<D> {
         3.0 * self.h
     }
 
-    pub fn w(&self, r: f64) -> f64 {
+    /// (x⁴, x⁵) of the three spline terms x = max(3 − q, 0), max(2 − q, 0), max(1 − q, 0),
+    /// q = r/h, branch-free: which terms vanish varies from pair to pair.
+    #[inline]
+    fn terms(&self, r: f64) -> [(f64, f64); 3] {
         let q = r / self.h;
-        let p5 = |x: f64| if x > 0.0 { x.powi(5) } else { 0.0 };
-        self.norm * (p5(3.0 - q) - 6.0 * p5(2.0 - q) + 15.0 * p5(1.0 - q))
+        [3.0, 2.0, 1.0].map(|c: f64| {
+            let x = (c - q).max(0.0);
+            let x2 = x * x;
+            let x4 = x2 * x2;
+            (x4, x4 * x)
+        })
+    }
+
+    #[inline]
+    fn w_of(&self, [(_, a), (_, b), (_, c)]: [(f64, f64); 3]) -> f64 {
+        self.norm * (a - 6.0 * b + 15.0 * c)
+    }
+
+    #[inline]
+    fn dw_dr_of(&self, [(a, _), (b, _), (c, _)]: [(f64, f64); 3]) -> f64 {
+        self.norm / self.h * (-5.0 * a + 30.0 * b - 75.0 * c)
+    }
+
+    pub fn w(&self, r: f64) -> f64 {
+        self.w_of(self.terms(r))
     }
 
     /// dW/dr.
     pub fn dw_dr(&self, r: f64) -> f64 {
-        let q = r / self.h;
-        let p4 = |x: f64| if x > 0.0 { x.powi(4) } else { 0.0 };
-        self.norm / self.h * (-5.0 * p4(3.0 - q) + 30.0 * p4(2.0 - q) - 75.0 * p4(1.0 - q))
+        self.dw_dr_of(self.terms(r))
     }
 
     /// F(r) = (1/r) dW/dr, so that ∇_i W_ij = F r_ij. Finite as r → 0.
     pub fn f(&self, r: f64) -> f64 {
+        self.w_and_f(r).1
+    }
+
+    /// W(r) and F(r) from one evaluation of the spline terms.
+    #[inline]
+    pub fn w_and_f(&self, r: f64) -> (f64, f64) {
         if r < 1e-12 * self.h {
             // Limit of dW/dr / r at 0: the second derivative at the origin.
             let e = 1e-6 * self.h;
-            return self.dw_dr(e) / e;
+            return (self.w(r), self.dw_dr(e) / e);
         }
-        self.dw_dr(r) / r
+        let t = self.terms(r);
+        (self.w_of(t), self.dw_dr_of(t) / r)
     }
 }
 

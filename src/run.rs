@@ -284,7 +284,7 @@ struct Progress {
     probes: Vec<ProbeProgress>,
 }
 
-const STEP_COLUMNS: [&str; 10] = [
+const STEP_COLUMNS: [&str; 12] = [
     "time_s",
     "dt_s",
     "dt_limit",
@@ -295,6 +295,8 @@ const STEP_COLUMNS: [&str; 10] = [
     "strain_after",
     "min_spacing_dx",
     "max_speed_m_s",
+    "viscous_iterations",
+    "turbulence_iterations",
 ];
 
 /// Writes `OUT/checkpoint.bin` for the state at the end of the current step.
@@ -506,6 +508,8 @@ pub fn run(
                 stats.ppe.strain_after,
                 stats.min_spacing_dx,
                 stats.max_speed,
+                stats.viscous_iterations as f64,
+                stats.turbulence_iterations as f64,
             ])
             .map_err(io)?;
         totals.iterations += stats.ppe.iterations;

@@ -74,7 +74,8 @@ fn a_run_writes_frames_probes_and_a_summary() {
     let steps = std::fs::read_to_string(out.join("steps.csv")).unwrap();
     assert!(steps.starts_with(
         "time_s,dt_s,dt_limit,ppe_iterations,ppe_residual,max_shift_dx,\
-         strain_before,strain_after,min_spacing_dx,max_speed_m_s\n"
+         strain_before,strain_after,min_spacing_dx,max_speed_m_s,\
+         viscous_iterations,turbulence_iterations\n"
     ));
     let summary = summary_of(&out);
     assert_eq!(summary["finished"], true);

@@ -110,7 +110,10 @@ impl CsrMatrix {
                 for (k, b) in rhs.iter_mut().enumerate() {
                     e.clear();
                     *b = build_row(c * chunk + k, e);
-                    e.sort_unstable_by_key(|x| x.0);
+                    // Stable: rows from the pair list come nearly in column order (particles
+                    // are stored in cell order), runs this merge sort finds and joins in
+                    // linear time, where the unstable sort paid a full quicksort.
+                    e.sort_by_key(|x| x.0);
                     let before = col.len();
                     for &(column, v) in e.iter() {
                         if col.len() > before && col[col.len() - 1] == column {
