@@ -398,7 +398,8 @@ impl<const D: usize> CellScan<D> {
         self.indices.clear();
         self.segments.clear();
         grid.stencil(grid.coords(cell), |c, shift| {
-            let members = &grid.sorted[grid.cell_start[c] as usize..grid.cell_start[c + 1] as usize];
+            let members =
+                &grid.sorted[grid.cell_start[c] as usize..grid.cell_start[c + 1] as usize];
             self.positions
                 .extend(members.iter().map(|&j| positions[j as usize]));
             self.indices.extend_from_slice(members);

@@ -3,7 +3,7 @@
 
 use super::amg::Amg;
 use super::csr::CsrMatrix;
-use super::vectors::{dot, norm};
+use super::vectors::{BLOCK, dot, in_order, norm};
 use rayon::prelude::*;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,6 +67,8 @@ pub struct BiCgStab {
     y: Vec<f64>,
     z: Vec<f64>,
     inv_diag: Vec<f64>,
+    /// Per-block partial sums of the fused passes.
+    partials: Vec<[f64; 2]>,
 }
 
 impl BiCgStab {
@@ -135,10 +137,15 @@ impl BiCgStab {
         }
         self.r_hat.copy_from_slice(&self.r);
         let (mut rho, mut alpha, mut omega) = (1.0, 1.0, 1.0);
+        let mut rho_new = dot(&self.r_hat, &self.r);
         let mut restarts = 0;
         let (mut best, mut best_iteration) = (res, 0);
+        // Each pass below fuses the vector updates with the products and the dot products that
+        // read them, in blocks of `BLOCK` rows; with Jacobi the preconditioner joins the update
+        // before it. Five passes an iteration instead of fourteen: at 10⁴ unknowns each pass
+        // costs more in thread hand-offs than in arithmetic.
+        let jacobi = self.amg.is_none();
         for it in 1..=max_iterations {
-            let mut rho_new = dot(&self.r_hat, &self.r);
             // Stagnation (no new lowest residual for a long stretch) is cured by a fresh shadow
             // residual as a breakdown is; it does not count once the restarts are used up.
             let stagnated = it - best_iteration >= STAGNATION && restarts < MAX_RESTARTS;
@@ -153,29 +160,56 @@ impl BiCgStab {
             }
             let beta = (rho_new / rho) * (alpha / omega);
             rho = rho_new;
-            // p = r + β (p − ω v)
+            // p = r + β (p − ω v); y = M⁻¹ p
             self.p
-                .par_iter_mut()
-                .zip(&self.r)
-                .zip(&self.v)
-                .for_each(|((p, r), v)| *p = r + beta * (*p - omega * v));
-            // y = M⁻¹ p; v = A y
-            precondition(&mut self.amg, &self.inv_diag, a, &self.p, &mut self.y);
-            a.mul(&self.y, &mut self.v);
-            let rv = dot(&self.r_hat, &self.v);
+                .par_chunks_mut(BLOCK)
+                .zip(self.y.par_chunks_mut(BLOCK))
+                .zip(self.r.par_chunks(BLOCK))
+                .zip(self.v.par_chunks(BLOCK))
+                .zip(self.inv_diag.par_chunks(BLOCK))
+                .for_each(|((((p, y), r), v), d)| {
+                    for k in 0..p.len() {
+                        p[k] = r[k] + beta * (p[k] - omega * v[k]);
+                        if jacobi {
+                            y[k] = p[k] * d[k];
+                        }
+                    }
+                });
+            if let Some(h) = &mut self.amg {
+                h.apply(a, &self.p, &mut self.y);
+            }
+            // v = A y, r̂·v
+            let r_hat = &self.r_hat;
+            let [rv, _] = a.mul_sums(&self.y, &mut self.v, &mut self.partials, |row, v| {
+                [r_hat[row] * v, 0.0]
+            });
             if rv == 0.0 {
                 self.restart(a, b, x, &mut restarts, it, res)?;
                 (rho, alpha, omega) = (1.0, 1.0, 1.0);
+                rho_new = dot(&self.r_hat, &self.r);
                 continue;
             }
             alpha = rho / rv;
-            // s = r − α v
+            // s = r − α v, s·s; z = M⁻¹ s
             self.s
-                .par_iter_mut()
-                .zip(&self.r)
-                .zip(&self.v)
-                .for_each(|((s, r), v)| *s = r - alpha * v);
-            let s_norm = norm(&self.s) / b_norm;
+                .par_chunks_mut(BLOCK)
+                .zip(self.z.par_chunks_mut(BLOCK))
+                .zip(self.r.par_chunks(BLOCK))
+                .zip(self.v.par_chunks(BLOCK))
+                .zip(self.inv_diag.par_chunks(BLOCK))
+                .map(|((((s, z), r), v), d)| {
+                    let mut ss = 0.0;
+                    for k in 0..s.len() {
+                        s[k] = r[k] - alpha * v[k];
+                        ss += s[k] * s[k];
+                        if jacobi {
+                            z[k] = s[k] * d[k];
+                        }
+                    }
+                    [ss, 0.0]
+                })
+                .collect_into_vec(&mut self.partials);
+            let s_norm = in_order(&self.partials)[0].sqrt() / b_norm;
             if s_norm <= tolerance {
                 x.par_iter_mut()
                     .zip(&self.y)
@@ -185,26 +219,37 @@ impl BiCgStab {
                     relative_residual: s_norm,
                 });
             }
-            // z = M⁻¹ s; t = A z
-            precondition(&mut self.amg, &self.inv_diag, a, &self.s, &mut self.z);
-            a.mul(&self.z, &mut self.t);
-            let tt = dot(&self.t, &self.t);
-            omega = if tt > 0.0 {
-                dot(&self.t, &self.s) / tt
-            } else {
-                0.0
-            };
-            // x += α y + ω z; r = s − ω t
-            x.par_iter_mut()
-                .zip(&self.y)
-                .zip(&self.z)
-                .for_each(|((x, y), z)| *x += alpha * y + omega * z);
-            self.r
-                .par_iter_mut()
-                .zip(&self.s)
-                .zip(&self.t)
-                .for_each(|((r, s), t)| *r = s - omega * t);
-            res = norm(&self.r) / b_norm;
+            if let Some(h) = &mut self.amg {
+                h.apply(a, &self.s, &mut self.z);
+            }
+            // t = A z, t·t, t·s
+            let s_vec = &self.s;
+            let [tt, ts] = a.mul_sums(&self.z, &mut self.t, &mut self.partials, |row, t| {
+                [t * t, t * s_vec[row]]
+            });
+            omega = if tt > 0.0 { ts / tt } else { 0.0 };
+            // x += α y + ω z; r = s − ω t; r·r and r̂·r (the next ρ)
+            x.par_chunks_mut(BLOCK)
+                .zip(self.r.par_chunks_mut(BLOCK))
+                .zip(self.y.par_chunks(BLOCK))
+                .zip(self.z.par_chunks(BLOCK))
+                .zip(self.s.par_chunks(BLOCK))
+                .zip(self.t.par_chunks(BLOCK))
+                .zip(self.r_hat.par_chunks(BLOCK))
+                .map(|((((((x, r), y), z), s), t), r_hat)| {
+                    let (mut rr, mut rhat_r) = (0.0, 0.0);
+                    for k in 0..x.len() {
+                        x[k] += alpha * y[k] + omega * z[k];
+                        r[k] = s[k] - omega * t[k];
+                        rr += r[k] * r[k];
+                        rhat_r += r_hat[k] * r[k];
+                    }
+                    [rr, rhat_r]
+                })
+                .collect_into_vec(&mut self.partials);
+            let [rr, rhat_r] = in_order(&self.partials);
+            res = rr.sqrt() / b_norm;
+            rho_new = rhat_r;
             if res < best {
                 (best, best_iteration) = (res, it);
             }
@@ -226,18 +271,6 @@ impl BiCgStab {
             relative_residual: res,
             tolerance,
         })
-    }
-}
-
-/// z = M⁻¹ r: the V-cycle when a hierarchy was built, else Jacobi.
-fn precondition(amg: &mut Option<Amg>, inv_diag: &[f64], a: &CsrMatrix, r: &[f64], z: &mut [f64]) {
-    match amg {
-        Some(h) => h.apply(a, r, z),
-        None => z
-            .par_iter_mut()
-            .zip(r)
-            .zip(inv_diag)
-            .for_each(|((z, r), d)| *z = r * d),
     }
 }
 

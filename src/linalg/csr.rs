@@ -1,5 +1,6 @@
 //! Compressed sparse row matrix with u32 column indices.
 
+use super::vectors::{BLOCK, in_order};
 use rayon::prelude::*;
 
 #[derive(Clone, Debug, Default)]
@@ -35,6 +36,33 @@ impl CsrMatrix {
             .with_min_len(1024)
             .enumerate()
             .for_each(|(r, yr)| *yr = self.row_dot(r, x));
+    }
+
+    /// y = A x in blocks of `BLOCK` rows, and Σ_rows f(row, y_row) (K sums), added block by
+    /// block in order so that it does not depend on the thread count: a product and the dot
+    /// products that read it in one pass. `partials` is scratch.
+    pub fn mul_sums<const K: usize>(
+        &self,
+        x: &[f64],
+        y: &mut [f64],
+        partials: &mut Vec<[f64; K]>,
+        f: impl Fn(usize, f64) -> [f64; K] + Sync,
+    ) -> [f64; K] {
+        y.par_chunks_mut(BLOCK)
+            .enumerate()
+            .map(|(block, y)| {
+                let mut sums = [0.0; K];
+                for (k, yr) in y.iter_mut().enumerate() {
+                    let row = block * BLOCK + k;
+                    *yr = self.row_dot(row, x);
+                    for (s, v) in sums.iter_mut().zip(f(row, *yr)) {
+                        *s += v;
+                    }
+                }
+                sums
+            })
+            .collect_into_vec(partials);
+        in_order(partials)
     }
 
     /// Row r of A times x. Four partial sums: one running sum would make every product wait

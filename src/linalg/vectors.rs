@@ -3,17 +3,28 @@
 
 use rayon::prelude::*;
 
-/// Elements per chunk of a reduction; fixed so the summation order is fixed.
-const CHUNK: usize = 4096;
+/// Elements per block of a reduction; fixed so the summation order is fixed. Small enough that
+/// 10⁴ unknowns make ten blocks to share among the threads.
+pub const BLOCK: usize = 1024;
 
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     debug_assert_eq!(a.len(), b.len());
     let partial: Vec<f64> = a
-        .par_chunks(CHUNK)
-        .zip(b.par_chunks(CHUNK))
+        .par_chunks(BLOCK)
+        .zip(b.par_chunks(BLOCK))
         .map(|(x, y)| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>())
         .collect();
     partial.iter().sum()
+}
+
+/// The sums of per-block partial sums, added in block order.
+pub fn in_order<const K: usize>(partials: &[[f64; K]]) -> [f64; K] {
+    partials.iter().fold([0.0; K], |mut total, part| {
+        for (t, p) in total.iter_mut().zip(part) {
+            *t += p;
+        }
+        total
+    })
 }
 
 pub fn norm(a: &[f64]) -> f64 {
@@ -22,7 +33,7 @@ pub fn norm(a: &[f64]) -> f64 {
 
 /// Sum of a slice, chunked like `dot`.
 pub fn sum(a: &[f64]) -> f64 {
-    let partial: Vec<f64> = a.par_chunks(CHUNK).map(|x| x.iter().sum::<f64>()).collect();
+    let partial: Vec<f64> = a.par_chunks(BLOCK).map(|x| x.iter().sum::<f64>()).collect();
     partial.iter().sum()
 }
 
