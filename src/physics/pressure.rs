@@ -258,21 +258,20 @@ fn pair_density<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, i: usize,
     path.clamp(rho_i.min(rho_j), rho_i.max(rho_j))
 }
 
-/// −V_j 4/(ρ̃_i+ρ̃_j) (r_ij·∇W)/(r_ij²+η²) ≥ 0: the Shao & Lo (2003) Laplacian (eq. 8), sign
-/// flipped so that the matrix has a positive diagonal.
+/// −2V_j (r_ij·∇W)/(r_ij²+η²) ≥ 0: the Shao & Lo (2003) Laplacian coefficient (eq. 8) times
+/// the pair density ρ_ij, sign flipped so that the matrix has a positive diagonal. Divided by
+/// ρ_ij (`pair_density`) it is the paper's m_j 8/(ρ_i+ρ_j)² for one phase; across phases the
+/// pair density matches the pressure gradient's.
 #[inline]
-fn laplacian_coefficient<const D: usize>(
+fn density_free_laplacian<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
-    i: usize,
     j: usize,
     k: usize,
     eta2: f64,
 ) -> f64 {
     let r2 = pairs.rij[k].norm_squared();
-    // With V_j = m_j/ρ_j this is the paper's m_j 8/(ρ_i+ρ_j)² for one phase; across phases the
-    // pair density matches the pressure gradient's.
-    -p.volume[j] * 2.0 / pair_density(p, pairs, i, k) * pairs.f[k] * r2 / (r2 + eta2)
+    -p.volume[j] * 2.0 * pairs.f[k] * r2 / (r2 + eta2)
 }
 
 /// ∇·u* over fluid neighbours, plus the approach of the fluid toward walls: a wall neighbour j
@@ -431,17 +430,16 @@ impl<const D: usize> Ppe<D> {
                 rhs += relaxation * (volume_fraction(p, pairs, i, w0) - reference_fraction)
                     / relaxation_dt;
             }
-            // Shao & Lo coefficients a_ij ≥ 0 and their first moment B_i = Σ a_ij r_ij, which
-            // is non-zero where the support is truncated (free surface).
+            // The density-free Shao & Lo coefficients ρ_ij a_ij ≥ 0 and their first moment
+            // B_i = Σ ρ_ij a_ij r_ij, which is non-zero where the support is truncated (free
+            // surface); a_ij itself divides by ρ_ij once, in the second loop.
             let mut moment = Vector::<D>::zero();
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
                 if !fills(p, j) {
                     continue;
                 }
-                moment += pairs.rij[k]
-                    * (laplacian_coefficient(p, pairs, i, j, k, eta2)
-                        * pair_density(p, pairs, i, k));
+                moment += pairs.rij[k] * density_free_laplacian(p, pairs, j, k, eta2);
             }
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
@@ -454,9 +452,9 @@ impl<const D: usize> Ppe<D> {
                 // a hydrostatic field is a discrete solution up to the free surface. B_i
                 // vanishes in a full support, so at a density interface in the bulk the rows
                 // keep the flux form ∇·(∇p/ρ).
-                let a = laplacian_coefficient(p, pairs, i, j, k, eta2)
-                    + p.volume[j] * moment.dot(&corrected_grad(&l[i], pairs, k))
-                        / pair_density(p, pairs, i, k);
+                let a = (density_free_laplacian(p, pairs, j, k, eta2)
+                    + p.volume[j] * moment.dot(&corrected_grad(&l[i], pairs, k)))
+                    / pair_density(p, pairs, i, k);
                 let (col, offset) = if p.kind[j] == Kind::Dummy {
                     let w = p.wall_owner[j] as usize;
                     (row_of[w], walls::dummy_pressure_offset(p, j, wall_gradient))

@@ -137,9 +137,16 @@ fn stress_divergence<const D: usize>(
     a
 }
 
+/// `ImplicitSolve::row_of` of a particle without a row.
+const NO_ROW: u32 = u32::MAX;
+
 /// Scratch of the implicit solve, kept between steps.
 #[derive(Debug, Default)]
 pub struct ImplicitSolve<const D: usize> {
+    /// The particle of each row: the fluid particles only, as the walls' velocities are given.
+    particle_of_row: Vec<u32>,
+    /// The row of each particle (`NO_ROW` for walls and dummies).
+    row_of: Vec<u32>,
     matrix: CsrMatrix,
     /// Δt ∇pⁿ/ρ of every particle.
     pressure_force: Vec<Vector<D>>,
@@ -228,31 +235,40 @@ fn predict_implicit<const D: usize>(
             Vector::zero()
         }
     }));
-    let pressure_force = &w.pressure_force;
-    w.matrix.assemble(n, &mut w.rhs, |i, entries| {
-        if p.kind[i] != Kind::Fluid {
-            entries.push((i as u32, 1.0));
-            return p.velocity[i];
-        }
-        let mut diag = 1.0;
-        let mut rhs = p.velocity[i] + (s.gravity + inputs.wall_shear(i)) * dt - pressure_force[i];
-        morris_couplings(s, pairs, i, |c| match c {
-            Coupling::Fluid { j, c } => {
-                diag += dt * c;
-                entries.push((j as u32, -dt * c));
-            }
-            Coupling::Wall {
-                c,
-                wall_velocity_index,
-            } => {
-                diag += dt * c;
-                rhs += s.wall_velocity(wall_velocity_index) * (dt * c);
-            }
+    w.particle_of_row.clear();
+    w.particle_of_row
+        .extend((0..n as u32).filter(|&i| p.kind[i as usize] == Kind::Fluid));
+    w.row_of.clear();
+    w.row_of.resize(n, NO_ROW);
+    for (r, &i) in w.particle_of_row.iter().enumerate() {
+        w.row_of[i as usize] = r as u32;
+    }
+    let (pressure_force, particle_of_row, row_of) =
+        (&w.pressure_force, &w.particle_of_row, &w.row_of);
+    w.matrix
+        .assemble(particle_of_row.len(), &mut w.rhs, |r, entries| {
+            let i = particle_of_row[r] as usize;
+            let mut diag = 1.0;
+            let mut rhs =
+                p.velocity[i] + (s.gravity + inputs.wall_shear(i)) * dt - pressure_force[i];
+            morris_couplings(s, pairs, i, |c| match c {
+                Coupling::Fluid { j, c } => {
+                    diag += dt * c;
+                    entries.push((row_of[j], -dt * c));
+                }
+                Coupling::Wall {
+                    c,
+                    wall_velocity_index,
+                } => {
+                    diag += dt * c;
+                    rhs += s.wall_velocity(wall_velocity_index) * (dt * c);
+                }
+            });
+            entries.push((r as u32, diag));
+            rhs
         });
-        entries.push((i as u32, diag));
-        rhs
-    });
-    u_star.resize(n, Vector::zero());
+    // Walls and dummies keep their prescribed velocity.
+    u_star.clone_from(&p.velocity);
     let mut iterations = 0;
     for c in 0..D {
         w.b.clear();
@@ -269,8 +285,9 @@ fn predict_implicit<const D: usize>(
             s.settings.viscous_max_iterations,
         )?;
         iterations += report.iterations;
-        for ((u, &x), f) in u_star.iter_mut().zip(&w.x).zip(&w.pressure_force) {
-            u[c] = x + f[c];
+        for (&i, &x) in w.particle_of_row.iter().zip(&w.x) {
+            let i = i as usize;
+            u_star[i][c] = x + w.pressure_force[i][c];
         }
     }
     Ok(ViscousStats { iterations })
