@@ -267,92 +267,80 @@ impl<const D: usize> Neighbours<D> {
             });
     }
 
-    /// The cells around `cell` (itself included), each once, with the shift that puts their
-    /// particles at the minimum image: r_ij = (r_i − r_j) + shift, the shift non-zero only
-    /// across a periodic boundary. `new` gives a periodic axis at least three cells, so no two
-    /// offsets land on one cell.
-    fn stencil(&self, cell: [usize; D], mut visit: impl FnMut(usize, Vector<D>)) {
-        let period = self.domain.length();
-        'offsets: for combo in 0..3usize.pow(D as u32) {
+    /// Calls `visit(j)` for every particle in the cells around `p` (each j once).
+    #[inline]
+    fn for_each_candidate(&self, p: &Vector<D>, mut visit: impl FnMut(usize)) {
+        let c = self.cell_coords(p);
+        let mut offset = [0i64; D];
+        let total = 3usize.pow(D as u32);
+        let mut seen = [usize::MAX; 27];
+        'outer: for combo in 0..total {
             let mut rem = combo;
-            let mut neighbour = [0usize; D];
-            let mut shift = Vector::zero();
-            for k in 0..D {
-                let v = cell[k] as i64 + (rem % 3) as i64 - 1;
+            for o in offset.iter_mut() {
+                *o = (rem % 3) as i64 - 1;
                 rem /= 3;
-                let n = self.cells[k] as i64;
-                neighbour[k] = if v < 0 || v >= n {
-                    if !self.domain.periodic[k] {
-                        continue 'offsets;
-                    }
-                    // Below the first cell lies the last one, a period away: r_i − r_j ≈ −L.
-                    shift[k] = if v < 0 { period[k] } else { -period[k] };
-                    v.rem_euclid(n) as usize
-                } else {
-                    v as usize
-                };
             }
-            visit(self.linear(&neighbour), shift);
-        }
-    }
-
-    /// The grid coordinates of a cell's linear index.
-    fn coords(&self, mut cell: usize) -> [usize; D] {
-        std::array::from_fn(|k| {
-            let c = cell % self.cells[k];
-            cell /= self.cells[k];
-            c
-        })
-    }
-
-    /// Calls `sink(i, pairs)` for every particle i that is not a dummy, with its pairs
-    /// (j, r_ij, |r_ij|²) within `support`, cell by cell in parallel: the positions of a cell's
-    /// stencil are gathered once into a contiguous buffer that all its particles scan. The pairs
-    /// of i come in a fixed order (stencil cells, then cell order), whatever the thread count.
-    fn for_each_particle_pairs(
-        &self,
-        positions: &[Vector<D>],
-        kinds: &[Kind],
-        support: f64,
-        sink: impl Fn(usize, &[(u32, Vector<D>, f64)]) + Sync,
-    ) {
-        let support2 = support * support;
-        (0..self.cell_count())
-            .into_par_iter()
-            .with_min_len(16)
-            .for_each_init(CellScan::<D>::default, |scan, cell| {
-                let members = &self.sorted
-                    [self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize];
-                if members.iter().all(|&i| kinds[i as usize] == Kind::Dummy) {
-                    return;
-                }
-                scan.gather(self, cell, positions);
-                for &i in members {
-                    let i = i as usize;
-                    if kinds[i] != Kind::Dummy {
-                        scan.pairs_of(i, positions[i], support2);
-                        sink(i, &scan.hits);
+            let mut cc = [0usize; D];
+            for k in 0..D {
+                let v = c[k] as i64 + offset[k];
+                let nk = self.cells[k] as i64;
+                if v < 0 || v >= nk {
+                    if !self.domain.periodic[k] {
+                        continue 'outer;
                     }
+                    cc[k] = v.rem_euclid(nk) as usize;
+                } else {
+                    cc[k] = v as usize;
                 }
-            });
+            }
+            let cell = self.linear(&cc);
+            // With few cells along a periodic axis, two offsets may land on one cell.
+            if seen[..combo].contains(&cell) {
+                continue;
+            }
+            seen[combo] = cell;
+            for s in self.cell_start[cell]..self.cell_start[cell + 1] {
+                visit(self.sorted[s as usize] as usize);
+            }
+        }
     }
 
     fn build_pairs(&mut self, positions: &[Vector<D>], kinds: &[Kind], kernel: &Quintic<D>) {
         let n = positions.len();
+        let support2 = kernel.support() * kernel.support();
+        let domain = self.domain;
+        let this = &*self;
+        let counts: Vec<u32> = (0..n)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|i| {
+                if kinds[i] == Kind::Dummy {
+                    return 0;
+                }
+                let mut count = 0;
+                this.for_each_candidate(&positions[i], |j| {
+                    if j != i
+                        && domain
+                            .displacement(&positions[i], &positions[j])
+                            .norm_squared()
+                            < support2
+                    {
+                        count += 1;
+                    }
+                });
+                count
+            })
+            .collect();
         let mut offsets = std::mem::take(&mut self.pairs.offsets);
         offsets.clear();
-        offsets.resize(n + 1, 0);
-        // Counts first, at offsets[i + 1], then their running sum.
-        let counts = SyncPtr(offsets[1..].as_mut_ptr());
-        let counts = &counts;
-        self.for_each_particle_pairs(positions, kinds, kernel.support(), |i, hits| {
-            // Safety: each particle belongs to one cell, visited once.
-            unsafe { counts.write(i, hits.len() as u32) }
-        });
-        for i in 0..n {
-            offsets[i + 1] += offsets[i];
+        offsets.reserve(n + 1);
+        let mut running = 0u32;
+        offsets.push(0);
+        for &c in &counts {
+            running += c;
+            offsets.push(running);
         }
-        let total = offsets[n] as usize;
+        let total = running as usize;
         let pairs = &mut self.pairs;
         pairs.neighbour.resize(total, 0);
         pairs.rij.resize(total, Vector::zero());
@@ -363,67 +351,33 @@ impl<const D: usize> Neighbours<D> {
         let w = SyncPtr(pairs.w.as_mut_ptr());
         let f = SyncPtr(pairs.f.as_mut_ptr());
         let (nb, rij, w, f) = (&nb, &rij, &w, &f);
+        let this = &*self;
         let offsets_ref = &offsets;
-        self.for_each_particle_pairs(positions, kinds, kernel.support(), |i, hits| {
-            let first = offsets_ref[i] as usize;
-            for (slot, &(j, d, r2)) in (first..).zip(hits) {
-                let (kernel_w, kernel_f) = kernel.w_and_f(r2.sqrt());
-                // Safety: slots offsets[i]..offsets[i+1] belong to particle i alone.
-                unsafe {
-                    nb.write(slot, j);
-                    rij.write(slot, d);
-                    w.write(slot, kernel_w);
-                    f.write(slot, kernel_f);
-                }
+        (0..n).into_par_iter().with_min_len(256).for_each(|i| {
+            if kinds[i] == Kind::Dummy {
+                return;
             }
+            let mut slot = offsets_ref[i] as usize;
+            this.for_each_candidate(&positions[i], |j| {
+                if j == i {
+                    return;
+                }
+                let d = domain.displacement(&positions[i], &positions[j]);
+                let r2 = d.norm_squared();
+                if r2 < support2 {
+                    let (kernel_w, kernel_f) = kernel.w_and_f(r2.sqrt());
+                    // Safety: slots offsets[i]..offsets[i+1] belong to particle i alone.
+                    unsafe {
+                        nb.write(slot, j as u32);
+                        rij.write(slot, d);
+                        w.write(slot, kernel_w);
+                        f.write(slot, kernel_f);
+                    }
+                    slot += 1;
+                }
+            });
         });
         self.pairs.offsets = offsets;
-    }
-}
-
-/// One thread's buffers for scanning a cell: the positions and indices of its stencil's
-/// particles (shifted to their minimum image) and the pairs of the particle being scanned.
-#[derive(Default)]
-struct CellScan<const D: usize> {
-    positions: Vec<Vector<D>>,
-    indices: Vec<u32>,
-    /// End in `positions` of each stencil cell, with that cell's periodic shift.
-    segments: Vec<(usize, Vector<D>)>,
-    hits: Vec<(u32, Vector<D>, f64)>,
-}
-
-impl<const D: usize> CellScan<D> {
-    fn gather(&mut self, grid: &Neighbours<D>, cell: usize, positions: &[Vector<D>]) {
-        self.positions.clear();
-        self.indices.clear();
-        self.segments.clear();
-        grid.stencil(grid.coords(cell), |c, shift| {
-            let members =
-                &grid.sorted[grid.cell_start[c] as usize..grid.cell_start[c + 1] as usize];
-            self.positions
-                .extend(members.iter().map(|&j| positions[j as usize]));
-            self.indices.extend_from_slice(members);
-            self.segments.push((self.positions.len(), shift));
-        });
-    }
-
-    /// The gathered particles within the support of particle i at `at`, into `hits`.
-    fn pairs_of(&mut self, i: usize, at: Vector<D>, support2: f64) {
-        self.hits.clear();
-        let mut begin = 0;
-        for &(end, shift) in &self.segments {
-            for (&j, &r) in self.indices[begin..end]
-                .iter()
-                .zip(&self.positions[begin..end])
-            {
-                let d = (at - r) + shift;
-                let r2 = d.norm_squared();
-                if r2 < support2 && j as usize != i {
-                    self.hits.push((j, d, r2));
-                }
-            }
-            begin = end;
-        }
     }
 }
 
