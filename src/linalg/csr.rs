@@ -139,8 +139,8 @@ impl CsrMatrix {
                     e.clear();
                     *b = build_row(c * chunk + k, e);
                     // Stable: rows from the pair list come nearly in column order (particles
-                    // are stored in cell order), runs this merge sort finds and joins in
-                    // linear time, where the unstable sort paid a full quicksort.
+                    // are stored in cell order), in runs that this merge sort finds and joins
+                    // in linear time, where the unstable sort paid a full quicksort.
                     e.sort_by_key(|x| x.0);
                     let before = col.len();
                     for &(column, v) in e.iter() {

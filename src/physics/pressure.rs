@@ -18,7 +18,9 @@ use crate::state::State;
 use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
 
-const NO_ROW: u32 = u32::MAX;
+/// The row index of a particle that has no row of its own (here dummies; in the implicit viscous
+/// solve walls too).
+pub(crate) const NO_ROW: u32 = u32::MAX;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum RowKind {

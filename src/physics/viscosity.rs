@@ -137,15 +137,12 @@ fn stress_divergence<const D: usize>(
     a
 }
 
-/// `ImplicitSolve::row_of` of a particle without a row.
-const NO_ROW: u32 = u32::MAX;
-
 /// Scratch of the implicit solve, kept between steps.
 #[derive(Debug, Default)]
 pub struct ImplicitSolve<const D: usize> {
     /// The particle of each row: the fluid particles only, as the walls' velocities are given.
     particle_of_row: Vec<u32>,
-    /// The row of each particle (`NO_ROW` for walls and dummies).
+    /// The row of each particle (`pressure::NO_ROW` for walls and dummies).
     row_of: Vec<u32>,
     matrix: CsrMatrix,
     /// Δt ∇pⁿ/ρ of every particle.
@@ -239,7 +236,7 @@ fn predict_implicit<const D: usize>(
     w.particle_of_row
         .extend((0..n as u32).filter(|&i| p.kind[i as usize] == Kind::Fluid));
     w.row_of.clear();
-    w.row_of.resize(n, NO_ROW);
+    w.row_of.resize(n, pressure::NO_ROW);
     for (r, &i) in w.particle_of_row.iter().enumerate() {
         w.row_of[i as usize] = r as u32;
     }
