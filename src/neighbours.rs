@@ -118,9 +118,16 @@ pub struct Neighbours<const D: usize> {
     /// Start of each cell in `sorted` (length cells + 1).
     cell_start: Vec<u32>,
     pub pairs: PairList<D>,
+    /// Per chunk of `PAIR_CHUNK` particles, the neighbour indices found by the scan.
+    found: Vec<Vec<u32>>,
+    /// Neighbour count of every particle.
+    counts: Vec<u32>,
 }
 
 const CHUNKS_PER_THREAD: usize = 4;
+
+/// Particles per task of the pair build: small enough to balance two threads on 10⁴ particles.
+const PAIR_CHUNK: usize = 256;
 
 struct SyncPtr<T>(*mut T);
 unsafe impl<T> Sync for SyncPtr<T> {}
@@ -164,6 +171,8 @@ impl<const D: usize> Neighbours<D> {
             sorted: Vec::new(),
             cell_start: Vec::new(),
             pairs: PairList::default(),
+            found: Vec::new(),
+            counts: Vec::new(),
         })
     }
 
@@ -267,70 +276,103 @@ impl<const D: usize> Neighbours<D> {
             });
     }
 
-    /// Calls `visit(j)` for every particle in the cells around `p` (each j once).
+    /// Calls `visit(j)` for every particle in the cells around `p` (each j once), cell by cell
+    /// with axis 0 fastest. Axis 0 is the fastest-varying in the linear cell index, so the
+    /// cells of one row are one run of `sorted` unless the row wraps around a periodic axis.
+    /// Periodic axes have at least three cells (`new`), so the three offsets never meet.
     #[inline]
     fn for_each_candidate(&self, p: &Vector<D>, mut visit: impl FnMut(usize)) {
         let c = self.cell_coords(p);
-        let mut offset = [0i64; D];
-        let total = 3usize.pow(D as u32);
-        let mut seen = [usize::MAX; 27];
-        'outer: for combo in 0..total {
-            let mut rem = combo;
-            for o in offset.iter_mut() {
-                *o = (rem % 3) as i64 - 1;
+        let neighbour_coord = |k: usize, offset: i64| -> Option<usize> {
+            let v = c[k] as i64 + offset;
+            let nk = self.cells[k] as i64;
+            if (0..nk).contains(&v) {
+                Some(v as usize)
+            } else if self.domain.periodic[k] {
+                Some(v.rem_euclid(nk) as usize)
+            } else {
+                None
+            }
+        };
+        let mut visit_cells = |first: usize, last: usize| {
+            let (start, end) = (self.cell_start[first], self.cell_start[last + 1]);
+            for s in start..end {
+                visit(self.sorted[s as usize] as usize);
+            }
+        };
+        let row_xs: [Option<usize>; 3] = std::array::from_fn(|o| neighbour_coord(0, o as i64 - 1));
+        let rows = 3usize.pow(D as u32 - 1);
+        'rows: for row in 0..rows {
+            // The row's cell with x = 0.
+            let mut row_start = 0;
+            let mut rem = row;
+            let mut coords = [0usize; D];
+            for (k, coord) in coords.iter_mut().enumerate().skip(1) {
+                match neighbour_coord(k, (rem % 3) as i64 - 1) {
+                    Some(v) => *coord = v,
+                    None => continue 'rows,
+                }
                 rem /= 3;
             }
-            let mut cc = [0usize; D];
-            for k in 0..D {
-                let v = c[k] as i64 + offset[k];
-                let nk = self.cells[k] as i64;
-                if v < 0 || v >= nk {
-                    if !self.domain.periodic[k] {
-                        continue 'outer;
+            for k in (1..D).rev() {
+                row_start = row_start * self.cells[k] + coords[k];
+            }
+            row_start *= self.cells[0];
+            let mut run: Option<(usize, usize)> = None;
+            for x in row_xs.iter().flatten() {
+                let cell = row_start + x;
+                run = match run {
+                    Some((first, last)) if cell == last + 1 => Some((first, cell)),
+                    Some((first, last)) => {
+                        visit_cells(first, last);
+                        Some((cell, cell))
                     }
-                    cc[k] = v.rem_euclid(nk) as usize;
-                } else {
-                    cc[k] = v as usize;
-                }
+                    None => Some((cell, cell)),
+                };
             }
-            let cell = self.linear(&cc);
-            // With few cells along a periodic axis, two offsets may land on one cell.
-            if seen[..combo].contains(&cell) {
-                continue;
-            }
-            seen[combo] = cell;
-            for s in self.cell_start[cell]..self.cell_start[cell + 1] {
-                visit(self.sorted[s as usize] as usize);
+            if let Some((first, last)) = run {
+                visit_cells(first, last);
             }
         }
     }
 
+    /// Builds the CSR pair list in two passes over chunks of particles: the first scans the
+    /// candidate cells once and keeps the indices within the support, the second computes
+    /// r_ij, W and F for those alone and writes them in place.
     fn build_pairs(&mut self, positions: &[Vector<D>], kinds: &[Kind], kernel: &Quintic<D>) {
         let n = positions.len();
         let support2 = kernel.support() * kernel.support();
         let domain = self.domain;
+        let chunks = n.div_ceil(PAIR_CHUNK);
+        let mut found = std::mem::take(&mut self.found);
+        found.resize_with(chunks, Vec::new);
+        let mut counts = std::mem::take(&mut self.counts);
+        counts.resize(n, 0);
         let this = &*self;
-        let counts: Vec<u32> = (0..n)
-            .into_par_iter()
-            .with_min_len(256)
-            .map(|i| {
-                if kinds[i] == Kind::Dummy {
-                    return 0;
-                }
-                let mut count = 0;
-                this.for_each_candidate(&positions[i], |j| {
-                    if j != i
-                        && domain
-                            .displacement(&positions[i], &positions[j])
-                            .norm_squared()
-                            < support2
-                    {
-                        count += 1;
+        counts
+            .par_chunks_mut(PAIR_CHUNK)
+            .zip(found.par_iter_mut())
+            .enumerate()
+            .for_each(|(chunk, (counts, list))| {
+                list.clear();
+                for (local, count) in counts.iter_mut().enumerate() {
+                    let i = chunk * PAIR_CHUNK + local;
+                    let before = list.len();
+                    if kinds[i] != Kind::Dummy {
+                        this.for_each_candidate(&positions[i], |j| {
+                            if j != i
+                                && domain
+                                    .displacement(&positions[i], &positions[j])
+                                    .norm_squared()
+                                    < support2
+                            {
+                                list.push(j as u32);
+                            }
+                        });
                     }
-                });
-                count
-            })
-            .collect();
+                    *count = (list.len() - before) as u32;
+                }
+            });
         let mut offsets = std::mem::take(&mut self.pairs.offsets);
         offsets.clear();
         offsets.reserve(n + 1);
@@ -351,33 +393,28 @@ impl<const D: usize> Neighbours<D> {
         let w = SyncPtr(pairs.w.as_mut_ptr());
         let f = SyncPtr(pairs.f.as_mut_ptr());
         let (nb, rij, w, f) = (&nb, &rij, &w, &f);
-        let this = &*self;
         let offsets_ref = &offsets;
-        (0..n).into_par_iter().with_min_len(256).for_each(|i| {
-            if kinds[i] == Kind::Dummy {
-                return;
-            }
-            let mut slot = offsets_ref[i] as usize;
-            this.for_each_candidate(&positions[i], |j| {
-                if j == i {
-                    return;
-                }
-                let d = domain.displacement(&positions[i], &positions[j]);
-                let r2 = d.norm_squared();
-                if r2 < support2 {
-                    let (kernel_w, kernel_f) = kernel.w_and_f(r2.sqrt());
-                    // Safety: slots offsets[i]..offsets[i+1] belong to particle i alone.
+        found.par_iter().enumerate().for_each(|(chunk, list)| {
+            let first = chunk * PAIR_CHUNK;
+            let chunk_start = offsets_ref[first] as usize;
+            for i in first..(first + PAIR_CHUNK).min(n) {
+                for slot in offsets_ref[i] as usize..offsets_ref[i + 1] as usize {
+                    let j = list[slot - chunk_start] as usize;
+                    let d = domain.displacement(&positions[i], &positions[j]);
+                    let (kernel_w, kernel_f) = kernel.w_and_f(d.norm_squared().sqrt());
+                    // Safety: the slots of a chunk's particles belong to that chunk alone.
                     unsafe {
                         nb.write(slot, j as u32);
                         rij.write(slot, d);
                         w.write(slot, kernel_w);
                         f.write(slot, kernel_f);
                     }
-                    slot += 1;
                 }
-            });
+            }
         });
         self.pairs.offsets = offsets;
+        self.found = found;
+        self.counts = counts;
     }
 }
 
