@@ -118,16 +118,27 @@ pub struct Neighbours<const D: usize> {
     /// Start of each cell in `sorted` (length cells + 1).
     cell_start: Vec<u32>,
     pub pairs: PairList<D>,
-    /// Per chunk of `PAIR_CHUNK` particles, the neighbour indices found by the scan.
+    /// Per chunk of `PAIR_CHUNK` particles, the neighbours the last scan of the cells found
+    /// within the support plus the skin, particle by particle in scan order.
     found: Vec<Vec<u32>>,
-    /// Neighbour count of every particle.
+    /// How many of `found` belong to each particle.
+    found_counts: Vec<u32>,
+    /// Neighbour count of every particle within the support.
     counts: Vec<u32>,
+    /// Positions at the last scan.
+    scanned_at: Vec<Vector<D>>,
 }
 
 const CHUNKS_PER_THREAD: usize = 4;
 
 /// Particles per task of the pair build: small enough to balance two threads on 10⁴ particles.
 const PAIR_CHUNK: usize = 256;
+
+/// A scan of the cells also keeps the pairs within this share of the support beyond it, so
+/// that `refresh` can rebuild the list from them alone while no particle has moved more than
+/// half the skin: between the predictor and the corrector of a step the positions differ by
+/// (uⁿ⁺¹ − uⁿ)Δt/2, a small fraction of dx.
+pub const SKIN: f64 = 0.01;
 
 struct SyncPtr<T>(*mut T);
 unsafe impl<T> Sync for SyncPtr<T> {}
@@ -142,7 +153,7 @@ impl<T> SyncPtr<T> {
 }
 
 impl<const D: usize> Neighbours<D> {
-    /// A grid over `domain` with cells no smaller than `support`. Periodic axes need at least
+    /// A grid over `domain` with cells no smaller than `support` and its skin. Periodic axes need at least
     /// three cells so that the minimum image is unique.
     pub fn new(domain: Domain<D>, support: f64) -> Result<Self, String> {
         let len = domain.length();
@@ -152,12 +163,12 @@ impl<const D: usize> Neighbours<D> {
             if len[k].is_nan() || len[k] <= 0.0 {
                 return Err(format!("domain has no extent along axis {k}"));
             }
-            let n = (len[k] / support).floor().max(1.0) as usize;
+            let n = (len[k] / (support * (1.0 + SKIN))).floor().max(1.0) as usize;
             if domain.periodic[k] && n < 3 {
                 return Err(format!(
-                    "periodic axis {k} is {:.4} long, less than three kernel supports ({:.4})",
+                    "periodic axis {k} is {:.4} long, less than three kernel supports and their skin ({:.4})",
                     len[k],
-                    3.0 * support
+                    3.0 * support * (1.0 + SKIN)
                 ));
             }
             cells[k] = n;
@@ -172,7 +183,9 @@ impl<const D: usize> Neighbours<D> {
             cell_start: Vec::new(),
             pairs: PairList::default(),
             found: Vec::new(),
+            found_counts: Vec::new(),
             counts: Vec::new(),
+            scanned_at: Vec::new(),
         })
     }
 
@@ -208,17 +221,75 @@ impl<const D: usize> Neighbours<D> {
         kinds: &[Kind],
         kernel: &Quintic<D>,
     ) -> Result<(), OutsideDomain> {
-        let n = positions.len();
-        if let Some(index) = positions.iter().position(|p| !self.domain.contains(p)) {
-            return Err(OutsideDomain {
+        self.check_inside(positions)?;
+        self.counting_sort(positions);
+        self.scan(positions, kinds, kernel);
+        self.fill(positions, kernel);
+        Ok(())
+    }
+
+    /// The pair list of the particles of the last `rebuild`, in the same order, after they
+    /// moved: from the pairs its scan kept if no particle has moved more than half the skin
+    /// since (so no |r_ij| has shrunk by more than the skin), else by a new `rebuild`. The pairs
+    /// are those a `rebuild` finds, in the order of the last scan. Returns whether it served.
+    pub fn refresh(
+        &mut self,
+        positions: &[Vector<D>],
+        kinds: &[Kind],
+        kernel: &Quintic<D>,
+    ) -> Result<bool, OutsideDomain> {
+        let half_skin2 = (0.5 * SKIN * kernel.support()).powi(2);
+        let domain = self.domain;
+        let moved2 = if self.scanned_at.len() == positions.len() {
+            positions
+                .par_iter()
+                .zip(&self.scanned_at)
+                .map(|(now, then)| domain.displacement(now, then).norm_squared())
+                .reduce(|| 0.0, f64::max)
+        } else {
+            f64::INFINITY
+        };
+        if moved2 > half_skin2 {
+            self.rebuild(positions, kinds, kernel)?;
+            return Ok(false);
+        }
+        self.check_inside(positions)?;
+        let support2 = kernel.support().powi(2);
+        let (found, found_counts) = (&self.found, &self.found_counts);
+        self.counts
+            .par_chunks_mut(PAIR_CHUNK)
+            .zip(found_counts.par_chunks(PAIR_CHUNK))
+            .zip(found.par_iter())
+            .enumerate()
+            .for_each(|(chunk, ((counts, found_counts), list))| {
+                let mut cursor = 0;
+                for (local, (count, &kept)) in counts.iter_mut().zip(found_counts).enumerate() {
+                    let i = chunk * PAIR_CHUNK + local;
+                    let kept = &list[cursor..cursor + kept as usize];
+                    cursor += kept.len();
+                    *count = kept
+                        .iter()
+                        .filter(|&&j| {
+                            domain
+                                .displacement(&positions[i], &positions[j as usize])
+                                .norm_squared()
+                                < support2
+                        })
+                        .count() as u32;
+                }
+            });
+        self.fill(positions, kernel);
+        Ok(true)
+    }
+
+    fn check_inside(&self, positions: &[Vector<D>]) -> Result<(), OutsideDomain> {
+        match positions.iter().position(|p| !self.domain.contains(p)) {
+            Some(index) => Err(OutsideDomain {
                 index,
                 position: positions[index].0.to_vec(),
-            });
+            }),
+            None => Ok(()),
         }
-        self.counting_sort(positions);
-        self.build_pairs(positions, kinds, kernel);
-        debug_assert_eq!(self.pairs.offsets.len(), n + 1);
-        Ok(())
     }
 
     fn counting_sort(&mut self, positions: &[Vector<D>]) {
@@ -336,49 +407,70 @@ impl<const D: usize> Neighbours<D> {
         }
     }
 
-    /// Builds the CSR pair list in two passes over chunks of particles: the first scans the
-    /// candidate cells once and keeps the indices within the support, the second computes
-    /// r_ij, W and F for those alone and writes them in place.
-    fn build_pairs(&mut self, positions: &[Vector<D>], kinds: &[Kind], kernel: &Quintic<D>) {
+    /// Scans the cells around every non-dummy particle, in chunks of `PAIR_CHUNK` particles,
+    /// keeps (in `found`) the neighbours within the support plus the skin, and counts those
+    /// within the support.
+    fn scan(&mut self, positions: &[Vector<D>], kinds: &[Kind], kernel: &Quintic<D>) {
         let n = positions.len();
-        let support2 = kernel.support() * kernel.support();
+        let support2 = kernel.support().powi(2);
+        let reach2 = (kernel.support() * (1.0 + SKIN)).powi(2);
+        debug_assert!((0..D).all(|k| self.cell_size[k] >= kernel.support() * (1.0 + SKIN)));
         let domain = self.domain;
-        let chunks = n.div_ceil(PAIR_CHUNK);
         let mut found = std::mem::take(&mut self.found);
-        found.resize_with(chunks, Vec::new);
+        found.resize_with(n.div_ceil(PAIR_CHUNK), Vec::new);
+        let mut found_counts = std::mem::take(&mut self.found_counts);
+        found_counts.resize(n, 0);
         let mut counts = std::mem::take(&mut self.counts);
         counts.resize(n, 0);
         let this = &*self;
         counts
             .par_chunks_mut(PAIR_CHUNK)
+            .zip(found_counts.par_chunks_mut(PAIR_CHUNK))
             .zip(found.par_iter_mut())
             .enumerate()
-            .for_each(|(chunk, (counts, list))| {
+            .for_each(|(chunk, ((counts, found_counts), list))| {
                 list.clear();
-                for (local, count) in counts.iter_mut().enumerate() {
+                for (local, (count, kept)) in counts.iter_mut().zip(found_counts).enumerate() {
                     let i = chunk * PAIR_CHUNK + local;
                     let before = list.len();
+                    let mut within = 0;
                     if kinds[i] != Kind::Dummy {
                         this.for_each_candidate(&positions[i], |j| {
-                            if j != i
-                                && domain
-                                    .displacement(&positions[i], &positions[j])
-                                    .norm_squared()
-                                    < support2
-                            {
+                            if j == i {
+                                return;
+                            }
+                            let r2 = domain
+                                .displacement(&positions[i], &positions[j])
+                                .norm_squared();
+                            if r2 < reach2 {
                                 list.push(j as u32);
+                                within += u32::from(r2 < support2);
                             }
                         });
                     }
-                    *count = (list.len() - before) as u32;
+                    *kept = (list.len() - before) as u32;
+                    *count = within;
                 }
             });
+        self.counts = counts;
+        self.found = found;
+        self.found_counts = found_counts;
+        self.scanned_at.clear();
+        self.scanned_at.extend_from_slice(positions);
+    }
+
+    /// Writes the CSR pair list (r_ij, W, F) from the kept neighbours within the support, whose
+    /// counts `counts` holds.
+    fn fill(&mut self, positions: &[Vector<D>], kernel: &Quintic<D>) {
+        let n = positions.len();
+        let support2 = kernel.support().powi(2);
+        let domain = self.domain;
         let mut offsets = std::mem::take(&mut self.pairs.offsets);
         offsets.clear();
         offsets.reserve(n + 1);
         let mut running = 0u32;
         offsets.push(0);
-        for &c in &counts {
+        for &c in &self.counts {
             running += c;
             offsets.push(running);
         }
@@ -394,27 +486,35 @@ impl<const D: usize> Neighbours<D> {
         let f = SyncPtr(pairs.f.as_mut_ptr());
         let (nb, rij, w, f) = (&nb, &rij, &w, &f);
         let offsets_ref = &offsets;
-        found.par_iter().enumerate().for_each(|(chunk, list)| {
-            let first = chunk * PAIR_CHUNK;
-            let chunk_start = offsets_ref[first] as usize;
-            for i in first..(first + PAIR_CHUNK).min(n) {
-                for slot in offsets_ref[i] as usize..offsets_ref[i + 1] as usize {
-                    let j = list[slot - chunk_start] as usize;
-                    let d = domain.displacement(&positions[i], &positions[j]);
-                    let (kernel_w, kernel_f) = kernel.w_and_f(d.norm_squared().sqrt());
-                    // Safety: the slots of a chunk's particles belong to that chunk alone.
-                    unsafe {
-                        nb.write(slot, j as u32);
-                        rij.write(slot, d);
-                        w.write(slot, kernel_w);
-                        f.write(slot, kernel_f);
+        self.found
+            .par_iter()
+            .zip(self.found_counts.par_chunks(PAIR_CHUNK))
+            .enumerate()
+            .for_each(|(chunk, (list, found_counts))| {
+                let mut cursor = 0;
+                for (local, &kept) in found_counts.iter().enumerate() {
+                    let i = chunk * PAIR_CHUNK + local;
+                    let mut slot = offsets_ref[i] as usize;
+                    for &j in &list[cursor..cursor + kept as usize] {
+                        let d = domain.displacement(&positions[i], &positions[j as usize]);
+                        let r2 = d.norm_squared();
+                        if r2 < support2 {
+                            let (kernel_w, kernel_f) = kernel.w_and_f(r2.sqrt());
+                            // Safety: slots offsets[i]..offsets[i+1] belong to particle i alone.
+                            unsafe {
+                                nb.write(slot, j);
+                                rij.write(slot, d);
+                                w.write(slot, kernel_w);
+                                f.write(slot, kernel_f);
+                            }
+                            slot += 1;
+                        }
                     }
+                    cursor += kept as usize;
+                    debug_assert_eq!(slot, offsets_ref[i + 1] as usize);
                 }
-            }
-        });
+            });
         self.pairs.offsets = offsets;
-        self.found = found;
-        self.counts = counts;
     }
 }
 
@@ -478,6 +578,65 @@ mod tests {
             sorted.sort();
             assert_eq!(sorted, (0..pos.len() as u32).collect::<Vec<_>>());
         }
+    }
+
+    /// Each particle's neighbours with their r_ij, W and F, sorted by neighbour index.
+    fn pairs_by_particle(nb: &Neighbours<2>) -> Vec<Vec<(u32, [f64; 4])>> {
+        let p = &nb.pairs;
+        (0..p.offsets.len() - 1)
+            .map(|i| {
+                let mut v: Vec<(u32, [f64; 4])> = p
+                    .range(i)
+                    .map(|k| (p.neighbour[k], [p.rij[k][0], p.rij[k][1], p.w[k], p.f[k]]))
+                    .collect();
+                v.sort_by_key(|e| e.0);
+                v
+            })
+            .collect()
+    }
+
+    #[test]
+    fn refresh_finds_the_pairs_of_a_rebuild_and_rescans_after_a_long_move() {
+        let dx = 0.1;
+        let kernel = Quintic::<2>::new(1.3 * dx);
+        let support = kernel.support();
+        let domain = Domain {
+            min: Vector([0.0, 0.0]),
+            max: Vector([2.0, 2.5]),
+            periodic: [true, false],
+        };
+        let mut pos = lattice(20, 12, dx);
+        // A pair just outside the support, which will close in across it.
+        let gap = support * (1.0 + 0.9 * SKIN);
+        pos.push(Vector([1.0 - 0.5 * gap, 2.0]));
+        pos.push(Vector([1.0 + 0.5 * gap, 2.0]));
+        let kinds = vec![Kind::Fluid; pos.len()];
+        let mut nb = Neighbours::new(domain, support).unwrap();
+        nb.rebuild(&pos, &kinds, &kernel).unwrap();
+        let last = pos.len() - 1;
+        assert_eq!(nb.pairs.range(last).len(), 0);
+        // Every particle moves by just under half the skin: rows in opposite directions, across
+        // the periodic boundary, and the pair toward each other.
+        let step = 0.99 * 0.5 * SKIN * support;
+        for (k, p) in pos.iter_mut().enumerate().take(last - 1) {
+            let sign = if (k / 20) % 2 == 0 { 1.0 } else { -1.0 };
+            p[0] = (p[0] + step * sign).rem_euclid(2.0);
+        }
+        pos[last - 1][0] += step;
+        pos[last][0] -= step;
+        let mut fresh = Neighbours::new(domain, support).unwrap();
+        fresh.rebuild(&pos, &kinds, &kernel).unwrap();
+        assert!(
+            nb.refresh(&pos, &kinds, &kernel).unwrap(),
+            "the scan should serve"
+        );
+        assert_eq!(nb.pairs.range(last).len(), 1, "the pair has closed in");
+        assert_eq!(pairs_by_particle(&nb), pairs_by_particle(&fresh));
+        // One particle moving a whole dx: the list is scanned again.
+        pos[45][0] += dx;
+        fresh.rebuild(&pos, &kinds, &kernel).unwrap();
+        assert!(!nb.refresh(&pos, &kinds, &kernel).unwrap());
+        assert_eq!(pairs_by_particle(&nb), pairs_by_particle(&fresh));
     }
 
     #[test]

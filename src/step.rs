@@ -84,7 +84,7 @@ pub struct StepStats {
 #[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct StageSeconds {
     pub total: f64,
-    /// Both neighbour-list rebuilds (at r* and, for shifting, at rⁿ⁺¹).
+    /// The neighbour-list rebuild at r* and, for shifting, its refresh at rⁿ⁺¹.
     pub neighbours: f64,
     /// Free surface, gradient correction, strain rate, rheology and phase smoothing at r*.
     pub kernel_sums: f64,
@@ -449,7 +449,7 @@ pub fn step<const D: usize>(
         let p = &mut s.particles;
         seconds.shifting = laps.lap();
         ws.neighbours
-            .rebuild(&p.position, &p.kind, &s.kernel)
+            .refresh(&p.position, &p.kind, &s.kernel)
             .map_err(outside)?;
         seconds.neighbours += laps.lap();
         let pairs = &ws.neighbours.pairs;
