@@ -138,10 +138,7 @@ impl CsrMatrix {
                 for (k, b) in rhs.iter_mut().enumerate() {
                     e.clear();
                     *b = build_row(c * chunk + k, e);
-                    // Stable: rows from the pair list come nearly in column order (particles
-                    // are stored in cell order), in runs that this merge sort finds and joins
-                    // in linear time, where the unstable sort paid a full quicksort.
-                    e.sort_by_key(|x| x.0);
+                    sort_nearly_sorted(e);
                     let before = col.len();
                     for &(column, v) in e.iter() {
                         if col.len() > before && col[col.len() - 1] == column {
@@ -261,6 +258,22 @@ impl CsrMatrix {
             m.row_start.push(m.col.len() as u32);
         }
         m
+    }
+}
+
+/// Sorts a row's entries by column, stably, by insertion: rows from the pair list come nearly
+/// in column order (particles are stored in cell order, the diagonal comes last), and
+/// insertion costs the entries plus the moves, where a merge sort paid for its runs and its
+/// scratch on every row.
+fn sort_nearly_sorted(e: &mut [(u32, f64)]) {
+    for k in 1..e.len() {
+        let entry = e[k];
+        let mut at = k;
+        while at > 0 && e[at - 1].0 > entry.0 {
+            e[at] = e[at - 1];
+            at -= 1;
+        }
+        e[at] = entry;
     }
 }
 
