@@ -11,6 +11,7 @@
 //! Jacobi sweeps).
 
 use super::csr::CsrMatrix;
+use super::vectors::BLOCK;
 use rayon::prelude::*;
 
 /// Strength threshold θ of a coupling.
@@ -173,6 +174,7 @@ fn cycle(a: &CsrMatrix, levels: &mut [Level], coarsest: &mut Coarsest, b: &[f64]
     for sweep in 0..PRE_SWEEPS {
         if sweep == 0 {
             x.par_iter_mut()
+                .with_min_len(BLOCK)
                 .zip(b)
                 .zip(inv_diag.par_iter())
                 .for_each(|((x, b), d)| *x = *omega * d * b);
@@ -180,23 +182,13 @@ fn cycle(a: &CsrMatrix, levels: &mut [Level], coarsest: &mut Coarsest, b: &[f64]
             jacobi_sweep(a, inv_diag, *omega, b, x, residual);
         }
     }
-    residual_into(a, b, x, residual);
+    a.residual(b, x, residual);
     restrict.mul(residual, coarse_rhs);
     cycle(coarse, rest, coarsest, coarse_rhs, coarse_x);
-    // x += P x_c, through `residual` as scratch.
-    prolong.mul(coarse_x, residual);
-    x.par_iter_mut()
-        .zip(residual.par_iter())
-        .for_each(|(x, c)| *x += c);
+    prolong.mul_add(coarse_x, x);
     for _ in 0..POST_SWEEPS {
         jacobi_sweep(a, inv_diag, *omega, b, x, residual);
     }
-}
-
-/// r = b − A x.
-fn residual_into(a: &CsrMatrix, b: &[f64], x: &[f64], r: &mut [f64]) {
-    a.mul(x, r);
-    r.par_iter_mut().zip(b).for_each(|(r, b)| *r = b - *r);
 }
 
 /// x += ω D⁻¹ (b − A x).
@@ -208,8 +200,9 @@ fn jacobi_sweep(
     x: &mut [f64],
     scratch: &mut [f64],
 ) {
-    residual_into(a, b, x, scratch);
+    a.residual(b, x, scratch);
     x.par_iter_mut()
+        .with_min_len(BLOCK)
         .zip(scratch.par_iter())
         .zip(inv_diag)
         .for_each(|((x, r), d)| *x += omega * d * r);
@@ -488,7 +481,7 @@ mod tests {
             };
             let e0 = error(&x);
             for _ in 0..5 {
-                residual_into(&a, &b, &x, &mut r);
+                a.residual(&b, &x, &mut r);
                 amg.apply(&a, &r, &mut z);
                 x.iter_mut().zip(&z).for_each(|(x, z)| *x += z);
             }

@@ -33,9 +33,25 @@ impl CsrMatrix {
     /// y = A x, rows in parallel.
     pub fn mul(&self, x: &[f64], y: &mut [f64]) {
         y.par_iter_mut()
-            .with_min_len(1024)
+            .with_min_len(BLOCK)
             .enumerate()
             .for_each(|(r, yr)| *yr = self.row_dot(r, x));
+    }
+
+    /// r = b − A x, rows in parallel.
+    pub fn residual(&self, b: &[f64], x: &[f64], r: &mut [f64]) {
+        r.par_iter_mut()
+            .with_min_len(BLOCK)
+            .enumerate()
+            .for_each(|(row, rr)| *rr = b[row] - self.row_dot(row, x));
+    }
+
+    /// y += A x, rows in parallel.
+    pub fn mul_add(&self, x: &[f64], y: &mut [f64]) {
+        y.par_iter_mut()
+            .with_min_len(BLOCK)
+            .enumerate()
+            .for_each(|(row, yr)| *yr += self.row_dot(row, x));
     }
 
     /// y = A x in blocks of `BLOCK` rows, and Σ_rows f(row, y_row) (K sums), added block by
