@@ -11,7 +11,7 @@
 //! (I − Δt V) u* = uⁿ + Δt g with the project's BiCGSTAB, one solve per velocity component, so
 //! the viscous limit no longer bounds Δt.
 
-use crate::linalg::{BiCgStab, CsrMatrix, SolveError};
+use crate::linalg::{BiCgStab, CsrMatrix, SolveError, SolveReport};
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
 use crate::physics::{pressure, walls};
@@ -148,6 +148,13 @@ pub struct ImplicitSolve<const D: usize> {
     /// Δt ∇pⁿ/ρ of every particle.
     pressure_force: Vec<Vector<D>>,
     rhs: Vec<Vector<D>>,
+    /// One solve per velocity component.
+    components: Vec<ComponentSolve>,
+}
+
+/// The right-hand side, solution and solver of one velocity component.
+#[derive(Debug, Default)]
+struct ComponentSolve {
     b: Vec<f64>,
     x: Vec<f64>,
     solver: BiCgStab,
@@ -266,23 +273,38 @@ fn predict_implicit<const D: usize>(
         });
     // Walls and dummies keep their prescribed velocity.
     u_star.clone_from(&p.velocity);
+    // The components are independent systems with one matrix: solved side by side, each on
+    // its own thread where the pool has two, instead of each splitting its short passes.
+    w.components.resize_with(D, ComponentSolve::default);
+    let (matrix, rhs) = (&w.matrix, &w.rhs);
+    let (tolerance, max_iterations) = (
+        s.settings.viscous_tolerance,
+        s.settings.viscous_max_iterations,
+    );
+    let reports: Vec<Result<SolveReport, SolveError>> = w
+        .components
+        .par_iter_mut()
+        .enumerate()
+        .map(|(c, component)| {
+            component.b.clear();
+            component.b.extend(rhs.iter().map(|v| v[c]));
+            // Start from the inviscid update (the right-hand side): it already holds gravity
+            // and the pressure force; 12 % fewer iterations in the Lituya case than from uⁿ.
+            component.x.clear();
+            component.x.extend_from_slice(&component.b);
+            component.solver.solve(
+                matrix,
+                &component.b,
+                &mut component.x,
+                tolerance,
+                max_iterations,
+            )
+        })
+        .collect();
     let mut iterations = 0;
-    for c in 0..D {
-        w.b.clear();
-        w.b.extend(w.rhs.iter().map(|v| v[c]));
-        // Start from the inviscid update (the right-hand side): it already holds gravity and
-        // the pressure force; 12 % fewer iterations in the Lituya case than from uⁿ.
-        w.x.clear();
-        w.x.extend_from_slice(&w.b);
-        let report = w.solver.solve(
-            &w.matrix,
-            &w.b,
-            &mut w.x,
-            s.settings.viscous_tolerance,
-            s.settings.viscous_max_iterations,
-        )?;
-        iterations += report.iterations;
-        for (&i, &x) in w.particle_of_row.iter().zip(&w.x) {
+    for (c, report) in reports.into_iter().enumerate() {
+        iterations += report?.iterations;
+        for (&i, &x) in w.particle_of_row.iter().zip(&w.components[c].x) {
             let i = i as usize;
             u_star[i][c] = x + w.pressure_force[i][c];
         }
