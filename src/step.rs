@@ -80,7 +80,9 @@ pub struct StepStats {
 }
 
 /// Wall-clock seconds spent in a step and in each of its stages; the stages sum to `total`
-/// up to the bookkeeping between them (escape checks, reordering, predictor, checks).
+/// up to the bookkeeping between them (escape checks, reordering, predictor, checks), except
+/// that the k and ε solves run beside the viscous and pressure stages, so with turbulence the
+/// stages add up to more than `total`.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct StageSeconds {
     pub total: f64,
@@ -88,7 +90,7 @@ pub struct StageSeconds {
     pub neighbours: f64,
     /// Free surface, gradient correction, strain rate, rheology and phase smoothing at r*.
     pub kernel_sums: f64,
-    /// k-ε update and wall functions.
+    /// k-ε update and wall functions (the k and ε solves overlap `viscous` and `pressure`).
     pub turbulence: f64,
     /// Intermediate velocity, explicit or implicit.
     pub viscous: f64,
@@ -381,56 +383,80 @@ pub fn step<const D: usize>(
     strain_rate::compute(s, &ws.neighbours.pairs, &mut ws.strain_tensor);
     phases::smooth(s, &ws.neighbours.pairs);
     seconds.kernel_sums = laps.lap();
-    // Turbulence (eqs. 12–14): ν_T of step n joins µ̃; k and ε advance; wall-function shear.
-    let turbulence_iterations = turbulence::update(
+    // Turbulence (eqs. 12–14): ν_T of step n joins µ̃ and the wall-function shear is set; k and
+    // ε then advance while the intermediate velocity (eq. 6) and the projection (eqs. 7–9) are
+    // computed, which read neither.
+    let turbulent = turbulence::prepare(
         s,
         &ws.neighbours.pairs,
-        dt,
         &mut ws.wall_shear,
         &mut ws.turbulence,
-    )
-    .map_err(|cause| StepError::Turbulence {
-        step: step_no,
-        time,
-        cause,
-    })?;
+    );
     seconds.turbulence = laps.lap();
-
-    // Intermediate velocity (eq. 6), then projection (eqs. 7–9).
-    let viscous = viscosity::predict(
-        s,
-        &viscosity::Inputs {
-            pairs: &ws.neighbours.pairs,
-            correction: &ws.correction,
-            strain_tensor: &ws.strain_tensor,
-            wall_shear: &ws.wall_shear,
+    let advance = s
+        .settings
+        .turbulence
+        .filter(|_| turbulent)
+        .map(|model| turbulence::Advance {
+            model,
+            dt,
+            eta2: s.eta2(),
+            tolerance: s.settings.viscous_tolerance,
+            max_iterations: s.settings.viscous_max_iterations,
+        });
+    let pairs = &ws.neighbours.pairs;
+    let k_epsilon = &mut ws.turbulence;
+    let ((k_epsilon_result, k_epsilon_seconds), flow) = rayon::join(
+        || {
+            let started = Instant::now();
+            let result = advance.map_or(Ok(0), |a| k_epsilon.advance(pairs, &a));
+            (result, started.elapsed().as_secs_f64())
         },
-        dt,
-        &mut ws.velocity_star,
-        &mut ws.viscous,
-    )
-    .map_err(|cause| StepError::Viscous {
+        || -> Result<_, StepError> {
+            let mut laps = Laps(Instant::now());
+            let viscous = viscosity::predict(
+                s,
+                &viscosity::Inputs {
+                    pairs,
+                    correction: &ws.correction,
+                    strain_tensor: &ws.strain_tensor,
+                    wall_shear: &ws.wall_shear,
+                },
+                dt,
+                &mut ws.velocity_star,
+                &mut ws.viscous,
+            )
+            .map_err(|cause| StepError::Viscous {
+                step: step_no,
+                time,
+                cause,
+            })?;
+            let viscous_seconds = laps.lap();
+            let ppe = ws
+                .ppe
+                .project(s, pairs, &ws.correction, &ws.velocity_star, dt)
+                .map_err(|cause| StepError::Pressure {
+                    step: step_no,
+                    time,
+                    cause,
+                })?;
+            Ok((viscous, ppe, viscous_seconds, laps.lap()))
+        },
+    );
+    let turbulence_iterations = k_epsilon_result.map_err(|cause| StepError::Turbulence {
         step: step_no,
         time,
         cause,
     })?;
-    seconds.viscous = laps.lap();
-    let ppe = ws
-        .ppe
-        .project(
-            s,
-            &ws.neighbours.pairs,
-            &ws.correction,
-            &ws.velocity_star,
-            dt,
-        )
-        .map_err(|cause| StepError::Pressure {
-            step: step_no,
-            time,
-            cause,
-        })?;
-    seconds.pressure = laps.lap();
+    let (viscous, ppe, viscous_seconds, pressure_seconds) = flow?;
+    if turbulent {
+        turbulence::finish(s, &mut ws.turbulence);
+    }
+    seconds.turbulence += k_epsilon_seconds;
+    seconds.viscous = viscous_seconds;
+    seconds.pressure = pressure_seconds;
     seconds.ppe_solve = ppe.solve_seconds;
+    laps.lap();
 
     walls::block_penetrating_velocities(s, &ws.neighbours.pairs);
 

@@ -268,10 +268,19 @@ fn sources_of<const D: usize>(
     out
 }
 
-/// Scratch of the k and ε solves, kept between steps.
+/// Scratch of the k and ε solves, kept between steps, with the step-n values they read, so
+/// that they can run while the viscous step and the PPE change the particles.
 #[derive(Debug, Default)]
 pub struct Solve<const D: usize> {
     sources: Vec<Sources<D>>,
+    /// Whether each particle carries k and ε.
+    turbulent: Vec<bool>,
+    /// Laminar ν of each particle (before ν_T joins µ̃).
+    laminar_nu: Vec<f64>,
+    volume: Vec<f64>,
+    /// k and ε of step n.
+    energy: Vec<f64>,
+    dissipation: Vec<f64>,
     matrix: CsrMatrix,
     rhs: Vec<f64>,
     x: Vec<f64>,
@@ -287,110 +296,146 @@ enum Field {
     Dissipation,
 }
 
-/// Advances k and ε over the step, adds ρ̃ν_T (from the step-n values) to µ̃, and writes the
-/// wall-shear acceleration of every particle into `wall_shear` (left empty without turbulence).
-/// Call after `phases::smooth`, on the laminar µ̃ and the current |D|. Diffusion is backward
-/// Euler (with the sinks): (1 + Δt s_i) φ_i' − Δt Σ_j c_ij (φ_j' − φ_i') = φ_i + Δt q_i, an
-/// M-matrix, so φ' stays positive and an impact's eddy viscosity does not bound Δt. Returns the
-/// BiCGSTAB iterations of both solves.
-pub fn update<const D: usize>(
+/// The first part of the k-ε update, on the step-n values: production, ν_T and the wall
+/// function of every particle; adds ρ̃ν_T to µ̃, writes the wall-shear acceleration into
+/// `wall_shear` (left empty without turbulence) and keeps what `Solve::advance` reads. Call
+/// after `phases::smooth`, on the laminar µ̃ and the current |D|. Returns whether the water is
+/// turbulent (and so whether `advance` and `finish` have work).
+pub fn prepare<const D: usize>(
     s: &mut State<D>,
     pairs: &PairList<D>,
-    dt: f64,
     wall_shear: &mut Vec<Vector<D>>,
     w: &mut Solve<D>,
-) -> Result<usize, SolveError> {
+) -> bool {
     wall_shear.clear();
     let Some(m) = s.settings.turbulence else {
-        return Ok(0);
+        return false;
     };
     let state = &*s;
+    let n = state.particles.len();
     w.sources.clear();
     w.sources.par_extend(
-        (0..state.particles.len())
+        (0..n)
             .into_par_iter()
             .with_min_len(256)
             .map(|i| sources_of(state, &m, pairs, i)),
     );
-    let mut iterations = 0;
-    for field in [Field::Energy, Field::Dissipation] {
-        let p = &state.particles;
-        let eta2 = state.eta2();
-        let (sigma, values) = match field {
-            Field::Energy => (m.sigma_k, &p.turbulent_energy),
-            Field::Dissipation => (m.sigma_epsilon, &p.dissipation),
-        };
-        let (sources, k_solved) = (&w.sources, &w.k);
-        w.matrix.assemble(p.len(), &mut w.rhs, |i, entries| {
-            let src = &sources[i];
-            if !is_turbulent(state, i) {
-                entries.push((i as u32, 1.0));
-                return 0.0;
-            }
-            if let (Field::Dissipation, Some(y)) = (field, src.first_layer) {
-                entries.push((i as u32, 1.0));
-                return m.wall_dissipation(k_solved[i], y);
-            }
-            let rate = p.dissipation[i] / p.turbulent_energy[i];
-            let (sink, source) = match field {
-                Field::Energy => (rate, src.production),
-                Field::Dissipation => (m.c_epsilon2 * rate, m.c_epsilon1 * rate * src.production),
-            };
-            let mut diagonal = 1.0 + dt * sink;
-            let nu = laminar_nu(state, i);
-            for q in pairs.range(i) {
-                let j = pairs.neighbour[q] as usize;
-                if !is_turbulent(state, j) {
-                    continue;
-                }
-                let r2 = pairs.rij[q].norm_squared();
-                let shape = -pairs.f[q] * r2 / (r2 + eta2) * p.volume[j];
-                let gamma = nu
-                    + laminar_nu(state, j)
-                    + (src.eddy_viscosity + sources[j].eddy_viscosity) / sigma;
-                let c = dt * gamma * shape;
-                diagonal += c;
-                entries.push((j as u32, -c));
-            }
-            entries.push((i as u32, diagonal));
-            values[i] + dt * source
-        });
-        w.x.clear();
-        w.x.extend_from_slice(values);
-        let report = w.solver.solve(
-            &w.matrix,
-            &w.rhs,
-            &mut w.x,
-            state.settings.viscous_tolerance,
-            state.settings.viscous_max_iterations,
-        )?;
-        iterations += report.iterations;
-        for (i, v) in w.x.iter_mut().enumerate() {
-            *v = if !is_turbulent(state, i) {
-                0.0
-            } else if field == Field::Dissipation {
-                v.max(m.dissipation_floor(w.k[i]))
-            } else {
-                v.max(m.k_min)
-            };
-        }
-        if field == Field::Energy {
-            std::mem::swap(&mut w.k, &mut w.x);
-        }
-    }
-    let sources = &w.sources;
+    w.turbulent.clear();
+    w.turbulent.extend((0..n).map(|i| is_turbulent(state, i)));
+    w.laminar_nu.clear();
+    w.laminar_nu.extend((0..n).map(|i| laminar_nu(state, i)));
     let p = &mut s.particles;
-    std::mem::swap(&mut p.turbulent_energy, &mut w.k);
-    std::mem::swap(&mut p.dissipation, &mut w.x);
-    wall_shear.extend(sources.iter().map(|n| n.shear));
-    for (i, src) in sources.iter().enumerate() {
+    w.volume.clone_from(&p.volume);
+    w.energy.clone_from(&p.turbulent_energy);
+    w.dissipation.clone_from(&p.dissipation);
+    wall_shear.extend(w.sources.iter().map(|n| n.shear));
+    for (i, src) in w.sources.iter().enumerate() {
         if p.kind[i] == Kind::Fluid {
             p.eddy_viscosity[i] = src.eddy_viscosity;
             p.wall_y_plus[i] = src.y_plus;
             p.viscosity[i] += p.smoothed_density[i] * src.eddy_viscosity;
         }
     }
-    Ok(iterations)
+    true
+}
+
+/// What `Solve::advance` needs besides its own copies of the particles' values.
+#[derive(Clone, Copy)]
+pub struct Advance {
+    pub model: KEpsilon,
+    pub dt: f64,
+    /// η² of the Laplacian's denominator.
+    pub eta2: f64,
+    pub tolerance: f64,
+    pub max_iterations: usize,
+}
+
+impl<const D: usize> Solve<D> {
+    /// Advances k and ε over the step from what `prepare` kept. Diffusion is backward Euler
+    /// (with the sinks): (1 + Δt s_i) φ_i' − Δt Σ_j c_ij (φ_j' − φ_i') = φ_i + Δt q_i, an
+    /// M-matrix, so φ' stays positive and an impact's eddy viscosity does not bound Δt. Returns
+    /// the BiCGSTAB iterations of both solves; the result waits in the scratch for `finish`.
+    pub fn advance(&mut self, pairs: &PairList<D>, a: &Advance) -> Result<usize, SolveError> {
+        let (m, dt, eta2) = (&a.model, a.dt, a.eta2);
+        let mut iterations = 0;
+        for field in [Field::Energy, Field::Dissipation] {
+            let (sigma, values) = match field {
+                Field::Energy => (m.sigma_k, &self.energy),
+                Field::Dissipation => (m.sigma_epsilon, &self.dissipation),
+            };
+            let (sources, k_solved, turbulent) = (&self.sources, &self.k, &self.turbulent);
+            let (laminar_nu, volume) = (&self.laminar_nu, &self.volume);
+            let (energy, dissipation) = (&self.energy, &self.dissipation);
+            self.matrix
+                .assemble(values.len(), &mut self.rhs, |i, entries| {
+                    let src = &sources[i];
+                    if !turbulent[i] {
+                        entries.push((i as u32, 1.0));
+                        return 0.0;
+                    }
+                    if let (Field::Dissipation, Some(y)) = (field, src.first_layer) {
+                        entries.push((i as u32, 1.0));
+                        return m.wall_dissipation(k_solved[i], y);
+                    }
+                    let rate = dissipation[i] / energy[i];
+                    let (sink, source) = match field {
+                        Field::Energy => (rate, src.production),
+                        Field::Dissipation => {
+                            (m.c_epsilon2 * rate, m.c_epsilon1 * rate * src.production)
+                        }
+                    };
+                    let mut diagonal = 1.0 + dt * sink;
+                    let nu = laminar_nu[i];
+                    for q in pairs.range(i) {
+                        let j = pairs.neighbour[q] as usize;
+                        if !turbulent[j] {
+                            continue;
+                        }
+                        let r2 = pairs.rij[q].norm_squared();
+                        let shape = -pairs.f[q] * r2 / (r2 + eta2) * volume[j];
+                        let gamma = nu
+                            + laminar_nu[j]
+                            + (src.eddy_viscosity + sources[j].eddy_viscosity) / sigma;
+                        let c = dt * gamma * shape;
+                        diagonal += c;
+                        entries.push((j as u32, -c));
+                    }
+                    entries.push((i as u32, diagonal));
+                    values[i] + dt * source
+                });
+            self.x.clear();
+            self.x.extend_from_slice(values);
+            let report = self.solver.solve(
+                &self.matrix,
+                &self.rhs,
+                &mut self.x,
+                a.tolerance,
+                a.max_iterations,
+            )?;
+            iterations += report.iterations;
+            for (i, v) in self.x.iter_mut().enumerate() {
+                *v = if !self.turbulent[i] {
+                    0.0
+                } else if field == Field::Dissipation {
+                    v.max(m.dissipation_floor(self.k[i]))
+                } else {
+                    v.max(m.k_min)
+                };
+            }
+            if field == Field::Energy {
+                std::mem::swap(&mut self.k, &mut self.x);
+            }
+        }
+        Ok(iterations)
+    }
+}
+
+/// Moves the k and ε of `Solve::advance` into the particles (the same particles, in the same
+/// order, as at `prepare`).
+pub fn finish<const D: usize>(s: &mut State<D>, w: &mut Solve<D>) {
+    let p = &mut s.particles;
+    std::mem::swap(&mut p.turbulent_energy, &mut w.k);
+    std::mem::swap(&mut p.dissipation, &mut w.x);
 }
 
 /// Taylor-corrects k and ε after shifting by `shifts` (φ ← φ + δr·∇φ, limited as the velocity
