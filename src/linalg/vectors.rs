@@ -4,8 +4,9 @@
 use rayon::prelude::*;
 
 /// Elements per block of a reduction; fixed so the summation order is fixed. Small enough that
-/// 10⁴ unknowns make ten blocks to share among the threads.
-pub const BLOCK: usize = 1024;
+/// the 7,000 unknowns of the Lituya PPE make 28 blocks, which two threads share within 4 %
+/// (with 1,024 they made 7, split 4 to 3).
+pub const BLOCK: usize = 256;
 
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     debug_assert_eq!(a.len(), b.len());
