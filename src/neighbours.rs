@@ -1,6 +1,8 @@
-//! Neighbour search: a uniform cell grid (cell size ≥ kernel support) with a parallel counting
-//! sort, and a CSR pair list holding, for every pair, the displacement and the kernel values.
-//! Every kernel sum of a step reads this list; periodic wrapping is resolved once, here.
+//! Neighbour search: a uniform cell grid (cells at least the kernel support plus a 1 % skin)
+//! with a parallel counting sort, and a CSR pair list holding, for every pair, the displacement
+//! and the kernel values. Every kernel sum of a step reads this list; periodic wrapping is
+//! resolved once, here. Within a step the list at rⁿ⁺¹ is refreshed from the pairs the scan at
+//! r* kept, without a second scan of the cells.
 
 use crate::kernel::Quintic;
 use crate::particles::Kind;
@@ -208,7 +210,8 @@ impl<const D: usize> Neighbours<D> {
         id
     }
 
-    /// Particle indices in cell order: the order to store particles in for locality.
+    /// Particle indices in cell order as of the last `rebuild`: the order to store particles in
+    /// for locality.
     pub fn cell_order(&self) -> &[u32] {
         &self.sorted
     }
@@ -228,8 +231,8 @@ impl<const D: usize> Neighbours<D> {
         Ok(())
     }
 
-    /// The pair list of the particles of the last `rebuild`, in the same order, after they
-    /// moved: from the pairs its scan kept if no particle has moved more than half the skin
+    /// The pair list of the particles of the last `rebuild` (the same particles in the same
+    /// order, with the same kinds and kernel), after they moved: from the pairs its scan kept if no particle has moved more than half the skin
     /// since (so no |r_ij| has shrunk by more than the skin), else by a new `rebuild`. The pairs
     /// are those a `rebuild` finds, in the order of the last scan. Returns whether it served.
     pub fn refresh(
@@ -414,7 +417,9 @@ impl<const D: usize> Neighbours<D> {
         let n = positions.len();
         let support2 = kernel.support().powi(2);
         let reach2 = (kernel.support() * (1.0 + SKIN)).powi(2);
-        debug_assert!((0..D).all(|k| self.cell_size[k] >= kernel.support() * (1.0 + SKIN)));
+        // An axis of one cell holds every particle of its range, however short.
+        debug_assert!((0..D).all(|k| self.cells[k] == 1
+            || self.cell_size[k] >= kernel.support() * (1.0 + SKIN) * (1.0 - 1e-12)));
         let domain = self.domain;
         let mut found = std::mem::take(&mut self.found);
         found.resize_with(n.div_ceil(PAIR_CHUNK), Vec::new);

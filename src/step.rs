@@ -386,24 +386,20 @@ pub fn step<const D: usize>(
     // Turbulence (eqs. 12–14): ν_T of step n joins µ̃ and the wall-function shear is set; k and
     // ε then advance while the intermediate velocity (eq. 6) and the projection (eqs. 7–9) are
     // computed, which read neither.
-    let turbulent = turbulence::prepare(
+    turbulence::prepare(
         s,
         &ws.neighbours.pairs,
         &mut ws.wall_shear,
         &mut ws.turbulence,
     );
     seconds.turbulence = laps.lap();
-    let advance = s
-        .settings
-        .turbulence
-        .filter(|_| turbulent)
-        .map(|model| turbulence::Advance {
-            model,
-            dt,
-            eta2: s.eta2(),
-            tolerance: s.settings.viscous_tolerance,
-            max_iterations: s.settings.viscous_max_iterations,
-        });
+    let advance = s.settings.turbulence.map(|model| turbulence::Advance {
+        model,
+        dt,
+        eta2: s.eta2(),
+        tolerance: s.settings.viscous_tolerance,
+        max_iterations: s.settings.viscous_max_iterations,
+    });
     let pairs = &ws.neighbours.pairs;
     let k_epsilon = &mut ws.turbulence;
     let ((k_epsilon_result, k_epsilon_seconds), flow) = rayon::join(
@@ -449,7 +445,7 @@ pub fn step<const D: usize>(
         cause,
     })?;
     let (viscous, ppe, viscous_seconds, pressure_seconds) = flow?;
-    if turbulent {
+    if advance.is_some() {
         turbulence::finish(s, &mut ws.turbulence);
     }
     seconds.turbulence += k_epsilon_seconds;

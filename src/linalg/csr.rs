@@ -280,8 +280,12 @@ impl CsrMatrix {
 /// Sorts a row's entries by column, stably, by insertion: rows from the pair list come nearly
 /// in column order (particles are stored in cell order, the diagonal comes last), and
 /// insertion costs the entries plus the moves, where a merge sort paid for its runs and its
-/// scratch on every row.
+/// scratch on every row. A row far from sorted (more moves than `MOVES_PER_ENTRY` an entry)
+/// goes to the merge sort, which gives the same order: the prefix sorted so far kept its equal
+/// keys in their first order, ahead of the rest.
 fn sort_nearly_sorted(e: &mut [(u32, f64)]) {
+    const MOVES_PER_ENTRY: usize = 4;
+    let mut moves = 0;
     for k in 1..e.len() {
         let entry = e[k];
         let mut at = k;
@@ -290,6 +294,11 @@ fn sort_nearly_sorted(e: &mut [(u32, f64)]) {
             at -= 1;
         }
         e[at] = entry;
+        moves += k - at;
+        if moves > MOVES_PER_ENTRY * e.len() {
+            e.sort_by_key(|x| x.0);
+            return;
+        }
     }
 }
 
@@ -376,6 +385,24 @@ mod tests {
                 assert!(cols.windows(2).all(|w| w[0] < w[1]), "row {r}: {cols:?}");
                 assert_eq!(rhs[r], r as f64);
             }
+        }
+    }
+
+    #[test]
+    fn row_sort_matches_the_stable_sort_nearly_sorted_or_not() {
+        // Nearly sorted (the diagonal last), and reversed with repeats (past the move limit).
+        let nearly: Vec<(u32, f64)> = (0..48u32)
+            .filter(|&c| c != 20)
+            .chain([20])
+            .map(|c| (c, c as f64))
+            .collect();
+        let reversed: Vec<(u32, f64)> = (0..100u32).rev().map(|k| (k / 3, k as f64)).collect();
+        for row in [nearly, reversed] {
+            let mut expected = row.clone();
+            expected.sort_by_key(|x| x.0);
+            let mut got = row;
+            sort_nearly_sorted(&mut got);
+            assert_eq!(got, expected);
         }
     }
 

@@ -299,17 +299,17 @@ enum Field {
 /// The first part of the k-ε update, on the step-n values: production, ν_T and the wall
 /// function of every particle; adds ρ̃ν_T to µ̃, writes the wall-shear acceleration into
 /// `wall_shear` (left empty without turbulence) and keeps what `Solve::advance` reads. Call
-/// after `phases::smooth`, on the laminar µ̃ and the current |D|. Returns whether the water is
-/// turbulent (and so whether `advance` and `finish` have work).
+/// after `phases::smooth`, on the laminar µ̃ and the current |D|. Does nothing (but clear
+/// `wall_shear`) when the case has no k-ε.
 pub fn prepare<const D: usize>(
     s: &mut State<D>,
     pairs: &PairList<D>,
     wall_shear: &mut Vec<Vector<D>>,
     w: &mut Solve<D>,
-) -> bool {
+) {
     wall_shear.clear();
     let Some(m) = s.settings.turbulence else {
-        return false;
+        return;
     };
     let state = &*s;
     let n = state.particles.len();
@@ -336,7 +336,6 @@ pub fn prepare<const D: usize>(
             p.viscosity[i] += p.smoothed_density[i] * src.eddy_viscosity;
         }
     }
-    true
 }
 
 /// What `Solve::advance` needs besides its own copies of the particles' values.
