@@ -112,6 +112,10 @@ pub struct Summary {
     /// Velocity resets of runaway particles (`solver.runaway_speed`).
     #[serde(default)]
     pub runaway_resets: usize,
+    /// Steps whose neighbour list at rⁿ⁺¹ needed a new scan of the cells because a particle had
+    /// moved more than half the skin since the scan at r* (`Neighbours::refresh`).
+    #[serde(default)]
+    pub neighbour_rescans: usize,
     /// Relative change since the start of the mean kernel volume fraction Σ_j V_j W_ij of
     /// interior fluid particles (compression shows here; Σ V_i itself is constant).
     pub volume_error: f64,
@@ -496,6 +500,7 @@ pub fn run(
         };
         summary.steps += 1;
         summary.runaway_resets += stats.runaway_resets;
+        summary.neighbour_rescans += usize::from(stats.neighbours_rescanned);
         step_log
             .row(&[
                 sim.state.time,

@@ -75,6 +75,8 @@ pub struct StepStats {
     pub max_speed: f64,
     /// Runaway particles whose velocity was reset at the end of the step (`physics::runaways`).
     pub runaway_resets: usize,
+    /// Whether the list at rⁿ⁺¹ needed a new scan instead of the kept pairs of the scan at r*.
+    pub neighbours_rescanned: bool,
     pub pairs: usize,
     pub seconds: StageSeconds,
 }
@@ -467,10 +469,12 @@ pub fn step<const D: usize>(
 
     // Compound shifting (eq. 11) at rⁿ⁺¹ with a Taylor correction of the velocity.
     let mut max_shift_dx = 0.0;
+    let mut neighbours_rescanned = false;
     if s.settings.shifting_enabled {
         let p = &mut s.particles;
         seconds.shifting = laps.lap();
-        ws.neighbours
+        neighbours_rescanned = !ws
+            .neighbours
             .refresh(&p.position, &p.kind, &s.kernel)
             .map_err(outside)?;
         seconds.neighbours += laps.lap();
@@ -519,6 +523,7 @@ pub fn step<const D: usize>(
         min_spacing_dx,
         max_speed,
         runaway_resets,
+        neighbours_rescanned,
         pairs: ws.neighbours.pairs.pair_count(),
         seconds: StageSeconds {
             total: started.elapsed().as_secs_f64(),

@@ -2,7 +2,7 @@
 //! the velocity components of the implicit viscous solve, and the k and ε solves beside the
 //! viscous step and the PPE. The coarse Lituya experiment has both (k-ε water, an implicit
 //! viscous step, the multigrid PPE); its first 15 steps must be bitwise the same on one, two and
-//! three threads.
+//! three threads. Its neighbour lists at rⁿ⁺¹ come from the kept scan at r*.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -76,6 +76,12 @@ fn the_turbulent_implicit_case_is_the_same_on_one_two_and_three_threads() {
             .any(|l| l.split(',').nth(c).unwrap().parse::<f64>().unwrap() > 0.0)
     };
     assert!(worked(viscous) && worked(turbulence));
+    // The list at rⁿ⁺¹ came from the kept scan at r* in most steps (a rescan only when a particle
+    // moved half the skin between predictor and corrector).
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(runs[0].join("summary.json")).unwrap()).unwrap();
+    let rescans = summary["neighbour_rescans"].as_u64().unwrap();
+    assert!(rescans < 3, "{rescans} of 15 steps rescanned the cells");
     for other in &runs[1..] {
         let got = results(other);
         assert_eq!(got.len(), reference.len());
