@@ -155,8 +155,8 @@ impl<T> SyncPtr<T> {
 }
 
 impl<const D: usize> Neighbours<D> {
-    /// A grid over `domain` with cells no smaller than `support` and its skin. Periodic axes need at least
-    /// three cells so that the minimum image is unique.
+    /// A grid over `domain` with cells no smaller than `support` and its skin. Periodic axes
+    /// need at least three cells so that the minimum image is unique.
     pub fn new(domain: Domain<D>, support: f64) -> Result<Self, String> {
         let len = domain.length();
         let mut cells = [1usize; D];
@@ -232,9 +232,10 @@ impl<const D: usize> Neighbours<D> {
     }
 
     /// The pair list of the particles of the last `rebuild` (the same particles in the same
-    /// order, with the same kinds and kernel), after they moved: from the pairs its scan kept if no particle has moved more than half the skin
-    /// since (so no |r_ij| has shrunk by more than the skin), else by a new `rebuild`. The pairs
-    /// are those a `rebuild` finds, in the order of the last scan. Returns whether it served.
+    /// order, with the same kinds and kernel), after they moved: from the pairs its scan kept if
+    /// no particle has moved more than half the skin since (so no |r_ij| has shrunk by more than
+    /// the skin), else by a new `rebuild`. The pairs are those a `rebuild` finds, in the order of
+    /// the last scan. Returns whether it served.
     pub fn refresh(
         &mut self,
         positions: &[Vector<D>],
@@ -265,11 +266,9 @@ impl<const D: usize> Neighbours<D> {
             .zip(found.par_iter())
             .enumerate()
             .for_each(|(chunk, ((counts, found_counts), list))| {
-                let mut cursor = 0;
-                for (local, (count, &kept)) in counts.iter_mut().zip(found_counts).enumerate() {
-                    let i = chunk * PAIR_CHUNK + local;
-                    let kept = &list[cursor..cursor + kept as usize];
-                    cursor += kept.len();
+                for (count, (i, kept)) in
+                    counts.iter_mut().zip(kept_lists(chunk, list, found_counts))
+                {
                     *count = kept
                         .iter()
                         .filter(|&&j| {
@@ -377,8 +376,6 @@ impl<const D: usize> Neighbours<D> {
         let row_xs: [Option<usize>; 3] = std::array::from_fn(|o| neighbour_coord(0, o as i64 - 1));
         let rows = 3usize.pow(D as u32 - 1);
         'rows: for row in 0..rows {
-            // The row's cell with x = 0.
-            let mut row_start = 0;
             let mut rem = row;
             let mut coords = [0usize; D];
             for (k, coord) in coords.iter_mut().enumerate().skip(1) {
@@ -388,10 +385,8 @@ impl<const D: usize> Neighbours<D> {
                 }
                 rem /= 3;
             }
-            for k in (1..D).rev() {
-                row_start = row_start * self.cells[k] + coords[k];
-            }
-            row_start *= self.cells[0];
+            // The row's cell at x = 0.
+            let row_start = self.linear(&coords);
             let mut run: Option<(usize, usize)> = None;
             for x in row_xs.iter().flatten() {
                 let cell = row_start + x;
@@ -496,11 +491,9 @@ impl<const D: usize> Neighbours<D> {
             .zip(self.found_counts.par_chunks(PAIR_CHUNK))
             .enumerate()
             .for_each(|(chunk, (list, found_counts))| {
-                let mut cursor = 0;
-                for (local, &kept) in found_counts.iter().enumerate() {
-                    let i = chunk * PAIR_CHUNK + local;
+                for (i, kept) in kept_lists(chunk, list, found_counts) {
                     let mut slot = offsets_ref[i] as usize;
-                    for &j in &list[cursor..cursor + kept as usize] {
+                    for &j in kept {
                         let d = domain.displacement(&positions[i], &positions[j as usize]);
                         let r2 = d.norm_squared();
                         if r2 < support2 {
@@ -515,12 +508,26 @@ impl<const D: usize> Neighbours<D> {
                             slot += 1;
                         }
                     }
-                    cursor += kept as usize;
                     debug_assert_eq!(slot, offsets_ref[i + 1] as usize);
                 }
             });
         self.pairs.offsets = offsets;
     }
+}
+
+/// Each particle of chunk `chunk` with its kept neighbours: its stretch of the chunk's `list`,
+/// `found_counts` long.
+fn kept_lists<'a>(
+    chunk: usize,
+    list: &'a [u32],
+    found_counts: &'a [u32],
+) -> impl Iterator<Item = (usize, &'a [u32])> + 'a {
+    let mut cursor = 0;
+    found_counts.iter().enumerate().map(move |(local, &kept)| {
+        let kept_list = &list[cursor..cursor + kept as usize];
+        cursor += kept as usize;
+        (chunk * PAIR_CHUNK + local, kept_list)
+    })
 }
 
 #[cfg(test)]

@@ -126,8 +126,7 @@ impl BiCgStab {
             });
         }
         // r = b − A x
-        a.mul(x, &mut self.r);
-        self.r.par_iter_mut().zip(b).for_each(|(r, b)| *r = b - *r);
+        a.residual(b, x, &mut self.r);
         let mut res = norm(&self.r) / b_norm;
         if res <= tolerance {
             return Ok(SolveReport {
@@ -295,8 +294,7 @@ impl BiCgStab {
         }
         *restarts += 1;
         let restart = *restarts;
-        a.mul(x, &mut self.r);
-        self.r.par_iter_mut().zip(b).for_each(|(r, b)| *r = b - *r);
+        a.residual(b, x, &mut self.r);
         let scale = 0.5 * norm(&self.r) / (self.r.len() as f64).sqrt();
         self.r_hat
             .par_iter_mut()
