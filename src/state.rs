@@ -38,6 +38,9 @@ pub struct Saturation {
     /// Wall condition before t0 and from t0 on.
     pub dry_wall: WallCondition,
     pub wet_wall: WallCondition,
+    /// The water taken up comes in at rest, so a particle's momentum ρu is kept as its density
+    /// grows (the paper is silent; false keeps the velocity, and momentum grows with the mass).
+    pub conserve_momentum: bool,
 }
 
 impl Material {

@@ -117,3 +117,31 @@ fn clocks_start_at_the_water_level_and_parameters_follow_eq_25() {
         assert_eq!(saturation::fraction_of(&sim.state, i), 1.0);
     }
 }
+
+#[test]
+fn with_conserve_momentum_a_particle_keeps_rho_u_as_it_saturates() {
+    let sets = ["materials.slide.saturation.conserve_momentum=true".to_string()];
+    let c = case::parse(CASE, "falling_slide", &sets).expect("case parses");
+    let mut sim = Simulation::from_case(&c).expect("case builds");
+    let fluid: Vec<usize> = (0..sim.state.particles.len())
+        .filter(|&i| sim.state.particles.kind[i] == Kind::Fluid)
+        .collect();
+    // Every particle under water with its clock started at t = 0, moving at 2 m/s.
+    for &i in &fluid {
+        let p = &mut sim.state.particles;
+        p.position[i][1] -= 0.4;
+        p.velocity[i][0] = 2.0;
+    }
+    saturation::update(&mut sim.state);
+    let (rho0, rho1, period) = (1650.0, 2600.0, 0.1);
+    for time in [0.25 * period, 0.5 * period, period, 2.0 * period] {
+        sim.state.time = time;
+        saturation::update(&mut sim.state);
+        let p = &sim.state.particles;
+        let rho = rho0 + (rho1 - rho0) * (time / period).min(1.0);
+        for &i in &fluid {
+            assert!((p.density[i] - rho).abs() < 1e-9);
+            assert!((p.density[i] * p.velocity[i][0] - rho0 * 2.0).abs() < 1e-9);
+        }
+    }
+}

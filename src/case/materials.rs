@@ -126,6 +126,7 @@ fn saturation(
         law: law(r, dry.viscosity_max, &key, problems),
         dry_wall: sat.dry_wall,
         wet_wall: sat.wet_wall,
+        conserve_momentum: sat.conserve_momentum,
     }
 }
 

@@ -307,6 +307,9 @@ pub struct SaturationSpec {
     pub dry_wall: WallCondition,
     #[serde(default = "defaults::no_slip")]
     pub wet_wall: WallCondition,
+    /// The water taken up comes in at rest: ρu is kept as ρ grows (false: u is kept).
+    #[serde(default)]
+    pub conserve_momentum: bool,
 }
 
 /// A geometric region, resolved from a fluid block's keys.

@@ -7,8 +7,10 @@
 //!
 //! The paper blends viscosities arithmetically (eq. 28). Across a large viscosity ratio that
 //! stiffens the weak side of the interface; the harmonic blend 1/µ̃_i = Σ_k c̃ᵏ_i/µᵏ adds the
-//! layers' resistances in series, which is exact for shear along the interface. Both are offered
-//! (`phases.viscosity_blend`).
+//! layers' resistances in series, which is exact for shear along the interface, but it gives the
+//! strong side within 3h of the interface nearly the weak side's viscosity. `own` keeps each
+//! particle's own law and leaves the blending to the Morris pair mean µ_ij (`viscosity.rs`),
+//! which is harmonic per pair. All three are offered (`viscous.blend`).
 
 use crate::neighbours::PairList;
 use crate::particles::Kind;
@@ -25,13 +27,16 @@ pub enum ViscosityBlend {
     Arithmetic,
     /// 1/µ̃ = Σ c̃ᵏ/µᵏ.
     Harmonic,
+    /// µ̃_i = µ_i: no blend; the pair mean of the viscous term joins the phases.
+    Own,
 }
 
 /// Writes ρ̃ and µ̃ of every fluid particle (walls keep their own density).
 pub fn smooth<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
     let n = s.particles.len();
     let w0 = s.kernel.w(0.0);
-    let harmonic = s.settings.viscosity_blend == ViscosityBlend::Harmonic;
+    let blend = s.settings.viscosity_blend;
+    let harmonic = blend == ViscosityBlend::Harmonic;
     // The blended quantity: µ, or its inverse for the harmonic blend (0 stays 0: inviscid).
     let blended = move |mu: f64| {
         if harmonic && mu > 0.0 { 1.0 / mu } else { mu }
@@ -55,31 +60,32 @@ pub fn smooth<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
                 p.volume[i] * w0 * p.density[i],
                 p.volume[i] * w0 * blended(own_mu),
             );
+            let blends = blend != ViscosityBlend::Own;
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
                 if p.kind[j] != Kind::Fluid {
                     continue;
                 }
                 let wj = p.volume[j] * pairs.w[k];
-                let fraction = saturation::fraction_of(state, j);
-                let mu_j = if p.phase[j] == p.phase[i] && fraction == own_fraction {
-                    own_mu
-                } else {
-                    law_of(j, fraction).viscosity(rate)
-                };
                 weight += wj;
                 rho += wj * p.density[j];
-                mu += wj * blended(mu_j);
+                if blends {
+                    let fraction = saturation::fraction_of(state, j);
+                    let mu_j = if p.phase[j] == p.phase[i] && fraction == own_fraction {
+                        own_mu
+                    } else {
+                        law_of(j, fraction).viscosity(rate)
+                    };
+                    mu += wj * blended(mu_j);
+                }
             }
             let mean = mu / weight;
-            (
-                rho / weight,
-                if harmonic && mean > 0.0 {
-                    1.0 / mean
-                } else {
-                    mean
-                },
-            )
+            let viscosity = match blend {
+                ViscosityBlend::Own => own_mu,
+                ViscosityBlend::Harmonic if mean > 0.0 => 1.0 / mean,
+                ViscosityBlend::Harmonic | ViscosityBlend::Arithmetic => mean,
+            };
+            (rho / weight, viscosity)
         })
         .collect();
     let p = &mut s.particles;

@@ -1,7 +1,8 @@
 //! Saturation of a landslide material (paper §2.5, eqs. 24–25). A particle's clock starts at t0,
 //! the first time it reaches the initial water level; its density and rheological parameters then
 //! move linearly to their saturated values over the period T, and its wall condition switches at
-//! once (see `walls::condition_for`).
+//! once (see `walls::condition_for`). With `conserve_momentum` the water the voids take up comes
+//! in at rest, so the particle's velocity falls as its density rises.
 
 use crate::particles::Kind;
 use crate::state::State;
@@ -39,7 +40,11 @@ pub fn update<const D: usize>(s: &mut State<D>) {
         if p.saturation_time[i].is_infinite() && p.position[i][D - 1] <= sat.water_level {
             p.saturation_time[i] = time;
         }
-        p.density[i] = material.density_at(fraction(time, p.saturation_time[i], sat.period));
+        let density = material.density_at(fraction(time, p.saturation_time[i], sat.period));
+        if sat.conserve_momentum {
+            p.velocity[i] = p.velocity[i] * (p.density[i] / density);
+        }
+        p.density[i] = density;
     }
 }
 

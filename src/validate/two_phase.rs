@@ -84,7 +84,8 @@ fn two_layer_couette(sets: &[String]) -> Result<Layered> {
 pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let mut r = Report::new("two_phase", fast);
 
-    // 1. Two-layer Couette, harmonic blend (the case's), then the paper's arithmetic blend.
+    // 1. Two-layer Couette with the harmonic blend (the case's) and with each particle's own
+    // viscosity (`own`, what the Lituya slide uses), then the paper's arithmetic blend.
     let spacings: &[f64] = if fast { &[5e-5] } else { &[5e-5, 2.5e-5] };
     let mut fig = Figure::new(
         "two-layer Couette (viscosity ratio 100): steady u(y)",
@@ -92,22 +93,27 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
         "y (m)",
     );
     for &dx in spacings {
-        let c = two_layer_couette(&[format!("particles.dx={dx}")])?;
         let tag = format!("dx = L/{:.0}", 1e-3 / dx);
-        r.below(
-            format!("two-layer Couette L2 error, harmonic blend, {tag}"),
-            c.error,
-            0.03,
-        );
-        r.holds(
-            format!(
-                "two-layer Couette mixed particles do not grow ({} → {}), {tag}",
-                c.mixed0, c.mixed1
-            ),
-            c.mixed1 <= c.mixed0,
-            "no growth",
-        );
-        fig = fig.add(format!("ISPH, harmonic, {tag}"), c.points, Style::Points);
+        for blend in ["harmonic", "own"] {
+            let c = two_layer_couette(&[
+                format!("particles.dx={dx}"),
+                format!("viscous.blend={blend}"),
+            ])?;
+            r.below(
+                format!("two-layer Couette L2 error, {blend} blend, {tag}"),
+                c.error,
+                0.03,
+            );
+            r.holds(
+                format!(
+                    "two-layer Couette mixed particles do not grow ({} → {}), {blend} blend, {tag}",
+                    c.mixed0, c.mixed1
+                ),
+                c.mixed1 <= c.mixed0,
+                "no growth",
+            );
+            fig = fig.add(format!("ISPH, {blend}, {tag}"), c.points, Style::Points);
+        }
     }
     let arithmetic = two_layer_couette(&["viscous.blend=arithmetic".into()])?;
     r.notes.push(format!(
