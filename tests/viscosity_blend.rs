@@ -68,7 +68,10 @@ fn own_keeps_each_layer_its_viscosity_where_the_harmonic_blend_takes_the_waters(
     assert!(!own.is_empty());
     assert!(own.iter().all(|&mu| mu == 100.0), "own: {own:?}");
     let harmonic = stiff_row_viscosity("harmonic");
-    assert!(harmonic.iter().all(|&mu| mu < 0.01), "harmonic: {harmonic:?}");
+    assert!(
+        harmonic.iter().all(|&mu| mu < 0.01),
+        "harmonic: {harmonic:?}"
+    );
     let arithmetic = stiff_row_viscosity("arithmetic");
     assert!(
         arithmetic.iter().all(|&mu| mu > 50.0 && mu < 100.0),
