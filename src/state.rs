@@ -157,6 +157,7 @@ pub struct Settings {
     pub viscous_scheme: viscosity::Scheme,
     pub viscous_tolerance: f64,
     pub viscous_max_iterations: usize,
+    pub viscous_preconditioner: crate::linalg::Preconditioner,
     /// k-ε model constants; `None` when no material is turbulent.
     pub turbulence: Option<crate::physics::turbulence::KEpsilon>,
 }

@@ -7,12 +7,13 @@ use isph::simulation::Simulation;
 use std::path::Path;
 
 fn channel(scheme: &str) -> Simulation<2> {
+    channel_with(&[format!("viscous.scheme={scheme}")])
+}
+
+fn channel_with(extra: &[String]) -> Simulation<2> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/non_newtonian_channel.toml");
-    let sets = vec![
-        format!("viscous.scheme={scheme}"),
-        "particles.dx=2e-3".into(),
-        "time.dt_max=1".into(),
-    ];
+    let mut sets = vec!["particles.dx=2e-3".to_string(), "time.dt_max=1".into()];
+    sets.extend_from_slice(extra);
     let c = case::load(&path, &sets).expect("case loads");
     Simulation::from_case(&c).expect("case builds")
 }
@@ -37,6 +38,38 @@ fn stiff_bingham_steps_are_not_limited_by_viscosity_when_implicit() {
         dt_min > 1000.0 * first.dt,
         "implicit Δt {dt_min:.3e} s against explicit {:.3e} s",
         first.dt
+    );
+}
+
+#[test]
+fn a_multigrid_preconditioned_viscous_solve_gives_the_jacobi_flow_in_fewer_iterations() {
+    let run = |preconditioner: &str| {
+        let mut sim = channel_with(&[
+            "viscous.scheme=implicit".into(),
+            format!("viscous.preconditioner={preconditioner}"),
+        ]);
+        let mut iterations = 0;
+        for _ in 0..10 {
+            iterations += sim.step(f64::INFINITY).expect("step").viscous_iterations;
+        }
+        let p = &sim.state.particles;
+        let u: Vec<f64> = (0..p.len())
+            .filter(|&i| p.kind[i] == isph::particles::Kind::Fluid)
+            .map(|i| p.velocity[i][0])
+            .collect();
+        (u, iterations)
+    };
+    let (jacobi, jacobi_iterations) = run("jacobi");
+    let (amg, amg_iterations) = run("amg");
+    let scale = jacobi.iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    let worst = jacobi
+        .iter()
+        .zip(&amg)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(worst < 1e-3 * scale, "differ by {worst:.3e} of {scale:.3e}");
+    assert!(
+        2 * amg_iterations < jacobi_iterations,
+        "multigrid {amg_iterations} against Jacobi {jacobi_iterations} iterations"
     );
 }
 

@@ -282,6 +282,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         viscous_scheme: case.viscous.scheme,
         viscous_tolerance: case.viscous.tolerance,
         viscous_max_iterations: case.viscous.max_iterations,
+        viscous_preconditioner: case.viscous.preconditioner,
         turbulence: turbulent.then_some(case.turbulence),
     };
     let state = State {

@@ -168,12 +168,16 @@ pub struct ViscousSettings {
     /// Blend of phase viscosities across interfaces: paper eq. 28 (arithmetic) or harmonic.
     #[serde(default = "defaults::viscosity_blend")]
     pub blend: ViscosityBlend,
+    /// Preconditioner of the implicit solve.
+    #[serde(default)]
+    pub preconditioner: crate::linalg::Preconditioner,
 }
 
 impl Default for ViscousSettings {
     fn default() -> Self {
         Self {
             blend: defaults::viscosity_blend(),
+            preconditioner: Default::default(),
             operator: defaults::viscous_operator(),
             scheme: defaults::viscous_scheme(),
             tolerance: defaults::viscous_tolerance(),

@@ -11,7 +11,7 @@
 //! (I − Δt V) u* = uⁿ + Δt g with the project's BiCGSTAB, one solve per velocity component, so
 //! the viscous limit no longer bounds Δt.
 
-use crate::linalg::{BiCgStab, CsrMatrix, SolveError, SolveReport};
+use crate::linalg::{BiCgStab, CsrMatrix, Preconditioner, SolveError, SolveReport};
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
 use crate::physics::{pressure, walls};
@@ -150,14 +150,15 @@ pub struct ImplicitSolve<const D: usize> {
     rhs: Vec<Vector<D>>,
     /// One solve per velocity component.
     components: Vec<ComponentSolve>,
+    /// One solver per component (Jacobi, side by side), or the first for all (multigrid).
+    solvers: Vec<BiCgStab>,
 }
 
-/// The right-hand side, solution and solver of one velocity component.
+/// The right-hand side and solution of one velocity component.
 #[derive(Debug, Default)]
 struct ComponentSolve {
     b: Vec<f64>,
     x: Vec<f64>,
-    solver: BiCgStab,
 }
 
 /// What the viscous stage did.
@@ -273,34 +274,47 @@ fn predict_implicit<const D: usize>(
         });
     // Walls and dummies keep their prescribed velocity.
     u_star.clone_from(&p.velocity);
-    // The components are independent systems with one matrix: solved side by side, each on
-    // its own thread where the pool has two, instead of each splitting its short passes.
     w.components.resize_with(D, ComponentSolve::default);
+    w.solvers.resize_with(D, BiCgStab::default);
     let (matrix, rhs) = (&w.matrix, &w.rhs);
-    let (tolerance, max_iterations) = (
-        s.settings.viscous_tolerance,
-        s.settings.viscous_max_iterations,
-    );
-    let reports: Vec<Result<SolveReport, SolveError>> = w
-        .components
-        .par_iter_mut()
-        .enumerate()
-        .map(|(c, component)| {
-            component.b.clear();
-            component.b.extend(rhs.iter().map(|v| v[c]));
-            // Start from the inviscid update (the right-hand side): it already holds gravity
-            // and the pressure force; 12 % fewer iterations in the Lituya case than from uⁿ.
-            component.x.clear();
-            component.x.extend_from_slice(&component.b);
-            component.solver.solve(
-                matrix,
-                &component.b,
-                &mut component.x,
-                tolerance,
-                max_iterations,
-            )
-        })
-        .collect();
+    let settings = &s.settings;
+    let solve = |c: usize, component: &mut ComponentSolve, solver: &mut BiCgStab| {
+        component.b.clear();
+        component.b.extend(rhs.iter().map(|v| v[c]));
+        // Start from the inviscid update (the right-hand side): it already holds gravity
+        // and the pressure force; 12 % fewer iterations in the Lituya case than from uⁿ.
+        component.x.clear();
+        component.x.extend_from_slice(&component.b);
+        solver.preconditioner = settings.viscous_preconditioner;
+        solver.solve(
+            matrix,
+            &component.b,
+            &mut component.x,
+            settings.viscous_tolerance,
+            settings.viscous_max_iterations,
+        )
+    };
+    let reports: Vec<Result<SolveReport, SolveError>> =
+        if settings.viscous_preconditioner == Preconditioner::Amg {
+            // One multigrid hierarchy serves every component (one matrix): the components are
+            // solved one after the other by one solver, which keeps its hierarchy between them.
+            let solver = &mut w.solvers[0];
+            (0..D)
+                .map(|c| {
+                    solver.reuse_hierarchy = c > 0;
+                    solve(c, &mut w.components[c], solver)
+                })
+                .collect()
+        } else {
+            // Jacobi: the components are solved side by side, each on its own thread where the
+            // pool has two, instead of each splitting its short passes.
+            w.components
+                .par_iter_mut()
+                .zip(w.solvers.par_iter_mut())
+                .enumerate()
+                .map(|(c, (component, solver))| solve(c, component, solver))
+                .collect()
+        };
     let mut iterations = 0;
     for (c, report) in reports.into_iter().enumerate() {
         iterations += report?.iterations;
