@@ -165,7 +165,7 @@ pub struct ViscousSettings {
     pub tolerance: f64,
     #[serde(default = "defaults::max_iterations")]
     pub max_iterations: usize,
-    /// Blend of phase viscosities across interfaces: paper eq. 28 (arithmetic) or harmonic.
+    /// Blend of phase viscosities across interfaces: paper eq. 28 (arithmetic), harmonic or own.
     #[serde(default = "defaults::viscosity_blend")]
     pub blend: ViscosityBlend,
     /// Preconditioner of the implicit solve.
