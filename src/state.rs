@@ -182,6 +182,13 @@ pub struct State<const D: usize> {
 }
 
 impl<const D: usize> State<D> {
+    /// The phase index of the material called `name`.
+    pub fn phase_of(&self, name: &str) -> Option<u16> {
+        self.materials
+            .iter()
+            .position(|m| m.name == name)
+            .map(|k| k as u16)
+    }
     pub fn h(&self) -> f64 {
         self.kernel.h
     }

@@ -44,7 +44,7 @@ velocity = { kind = "uniform", value = [2.0, 0.0] }
 fn probes_measure_crest_layer_and_motion() {
     let c = case::parse(SHAPES, "shapes", &[]).unwrap();
     let (s, _) = case::build(&c).unwrap();
-    let phase = |name: &str| s.materials.iter().position(|m| m.name == name).unwrap() as u16;
+    let phase = |name: &str| s.phase_of(name).unwrap();
     let (water, slide) = (phase("water"), phase("landslide"));
 
     let (top, _) = highest_connected(&s, water, 0.0, 1.0).unwrap();

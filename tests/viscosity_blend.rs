@@ -49,14 +49,9 @@ fn stiff_row_viscosity(blend: &str) -> Vec<f64> {
     let mut sim = Simulation::from_case(&c).expect("builds");
     sim.step(1e-4).expect("one step");
     let p = &sim.state.particles;
-    let stiff = sim
-        .state
-        .materials
-        .iter()
-        .position(|m| m.name == "stiff")
-        .expect("stiff material");
+    let stiff = sim.state.phase_of("stiff").expect("stiff material");
     (0..p.len())
-        .filter(|&i| p.kind[i] == Kind::Fluid && p.phase[i] as usize == stiff)
+        .filter(|&i| p.kind[i] == Kind::Fluid && p.phase[i] == stiff)
         .filter(|&i| (p.position[i][1] - 0.045).abs() < 0.002)
         .map(|i| p.viscosity[i])
         .collect()

@@ -135,12 +135,7 @@ impl Probes {
             ));
         }
         std::fs::create_dir_all(dir)?;
-        let phase_of = |material: &str| {
-            s.materials
-                .iter()
-                .position(|m| m.name == material)
-                .unwrap_or(0) as u16
-        };
+        let phase_of = |material: &str| s.phase_of(material).unwrap_or(0);
         let mut running = Vec::new();
         for (n, spec) in specs.iter().enumerate() {
             let path = dir.join(format!("{}.csv", spec.name()));

@@ -156,12 +156,7 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let mixed0 = mixed(&sim);
     let p0 = &sim.state.particles;
     // The interface lies between the top heavy row and the bottom water row.
-    let heavy = sim
-        .state
-        .materials
-        .iter()
-        .position(|m| m.name == "heavy")
-        .unwrap_or(0) as u16;
+    let heavy = sim.state.phase_of("heavy").unwrap_or(0);
     let rows_of = |light: bool| {
         (0..p0.len())
             .filter(move |&i| p0.kind[i] == Kind::Fluid && (p0.phase[i] != heavy) == light)
