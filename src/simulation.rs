@@ -37,8 +37,8 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Drops what the solvers keep between steps only for speed (the PPE's multigrid
-    /// hierarchy), so that the next step is the one a run continued from a checkpoint of this
-    /// state makes.
+    /// hierarchy, and with it the viscous solve's, which is rebuilt whenever the PPE's is), so
+    /// that the next step is the one a run continued from a checkpoint of this state makes.
     pub fn forget_preconditioners(&mut self) {
         self.ws.ppe.forget_hierarchy();
     }

@@ -134,7 +134,8 @@ pub struct Settings {
     pub kernel_correction: bool,
     /// Preconditioner of the PPE solve.
     pub ppe_preconditioner: crate::linalg::Preconditioner,
-    /// Steps one multigrid hierarchy of the PPE serves (1: rebuilt every step).
+    /// Steps one multigrid hierarchy of the PPE (or of the viscous solve) serves (1: rebuilt
+    /// every step).
     pub multigrid_reuse: usize,
     /// PPE relative tolerance and iteration cap.
     pub ppe_tolerance: f64,

@@ -402,6 +402,7 @@ pub fn step<const D: usize>(
         tolerance: s.settings.viscous_tolerance,
         max_iterations: s.settings.viscous_max_iterations,
     });
+    let ppe_rebuilds_hierarchy = ws.ppe.will_rebuild_hierarchy(s.settings.multigrid_reuse);
     let pairs = &ws.neighbours.pairs;
     let k_epsilon = &mut ws.turbulence;
     let ((k_epsilon_result, k_epsilon_seconds), flow) = rayon::join(
@@ -419,6 +420,7 @@ pub fn step<const D: usize>(
                     correction: &ws.correction,
                     strain_tensor: &ws.strain_tensor,
                     wall_shear: &ws.wall_shear,
+                    ppe_rebuilds_hierarchy,
                 },
                 dt,
                 &mut ws.velocity_star,

@@ -101,3 +101,44 @@ fn implicit_and_explicit_steps_give_the_same_start_up() {
         "explicit {e:.4e}, implicit {i:.4e}"
     );
 }
+
+/// The standing Bingham block (400 fluid rows: a multigrid hierarchy with a coarse level) with
+/// the viscous solve's hierarchy kept for up to five steps.
+fn block_with(reuse: usize) -> Simulation<2> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/bingham_block.toml");
+    let sets = [
+        "viscous.preconditioner=amg".to_string(),
+        format!("solver.multigrid_reuse={reuse}"),
+    ];
+    let c = case::load(&path, &sets).expect("case loads");
+    Simulation::from_case(&c).expect("case builds")
+}
+
+#[test]
+fn a_kept_viscous_hierarchy_gives_the_flow_of_a_new_one_and_restarts_exactly() {
+    let velocities = |sim: &Simulation<2>| sim.state.particles.velocity.clone();
+    let (mut kept, mut rebuilt) = (block_with(5), block_with(1));
+    for _ in 0..7 {
+        kept.step(f64::INFINITY).expect("step");
+        rebuilt.step(f64::INFINITY).expect("step");
+    }
+    // A checkpoint here: the run goes on without its hierarchies, as a restart starts.
+    let mut restarted = Simulation::resume(kept.state.clone()).expect("resumes");
+    kept.forget_preconditioners();
+    for _ in 0..6 {
+        kept.step(f64::INFINITY).expect("step");
+        restarted.step(f64::INFINITY).expect("step");
+        rebuilt.step(f64::INFINITY).expect("step");
+    }
+    assert!(
+        velocities(&kept) == velocities(&restarted),
+        "a restart must make the same steps"
+    );
+    let (a, b) = (velocities(&kept), velocities(&rebuilt));
+    let scale = b.iter().fold(0.0f64, |m, u| m.max(u.norm()));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .fold(0.0f64, |m, (x, y)| m.max((*x - *y).norm()));
+    assert!(worst < 1e-3 * scale, "differ by {worst:.3e} of {scale:.3e}");
+}

@@ -11,7 +11,7 @@
 //! (I − Δt V) u* = uⁿ + Δt g with the project's BiCGSTAB, one solve per velocity component, so
 //! the viscous limit no longer bounds Δt.
 
-use crate::linalg::{BiCgStab, CsrMatrix, Preconditioner, SolveError, SolveReport};
+use crate::linalg::{BiCgStab, CsrMatrix, HierarchyAge, Preconditioner, SolveError, SolveReport};
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
 use crate::physics::{pressure, walls};
@@ -152,6 +152,8 @@ pub struct ImplicitSolve<const D: usize> {
     components: Vec<ComponentSolve>,
     /// One solver per component (Jacobi, side by side), or the first for all (multigrid).
     solvers: Vec<BiCgStab>,
+    /// The history of the multigrid hierarchy the first solver holds.
+    hierarchy: HierarchyAge,
 }
 
 /// The right-hand side and solution of one velocity component.
@@ -176,6 +178,9 @@ pub struct Inputs<'a, const D: usize> {
     pub strain_tensor: &'a [Matrix<D>],
     /// Wall-function shear acceleration of every particle (empty: none; see `turbulence`).
     pub wall_shear: &'a [Vector<D>],
+    /// The PPE builds a new multigrid hierarchy this step: so does the viscous solve, so that
+    /// both are built anew at every step where a checkpoint can be written (exact restarts).
+    pub ppe_rebuilds_hierarchy: bool,
 }
 
 impl<const D: usize> Inputs<'_, D> {
@@ -294,30 +299,43 @@ fn predict_implicit<const D: usize>(
             settings.viscous_max_iterations,
         )
     };
-    let reports: Vec<Result<SolveReport, SolveError>> =
-        if settings.viscous_preconditioner == Preconditioner::Amg {
-            // One multigrid hierarchy serves every component (one matrix): the components are
-            // solved one after the other by one solver, which keeps its hierarchy between them.
-            let solver = &mut w.solvers[0];
+    let reports: Vec<SolveReport> = if settings.viscous_preconditioner == Preconditioner::Amg {
+        // One multigrid hierarchy serves every component (one matrix) and, like the PPE's,
+        // up to `solver.multigrid_reuse` steps: the components are solved one after the other
+        // by one solver, which keeps its hierarchy between them.
+        let solver = &mut w.solvers[0];
+        let components = &mut w.components;
+        let keep = !inputs.ppe_rebuilds_hierarchy
+            && w.hierarchy
+                .may_serve(&w.particle_of_row, settings.multigrid_reuse);
+        let mut solve_all = |keep: bool| -> Result<Vec<SolveReport>, SolveError> {
             (0..D)
                 .map(|c| {
-                    solver.reuse_hierarchy = c > 0;
-                    solve(c, &mut w.components[c], solver)
+                    solver.reuse_hierarchy = keep || c > 0;
+                    solve(c, &mut components[c], solver)
                 })
                 .collect()
-        } else {
-            // Jacobi: the components are solved side by side, each on its own thread where the
-            // pool has two, instead of each splitting its short passes.
-            w.components
-                .par_iter_mut()
-                .zip(w.solvers.par_iter_mut())
-                .enumerate()
-                .map(|(c, (component, solver))| solve(c, component, solver))
-                .collect()
         };
-    let mut iterations = 0;
-    for (c, report) in reports.into_iter().enumerate() {
-        iterations += report?.iterations;
+        let (reports, kept) = match solve_all(keep) {
+            // A kept hierarchy that no longer carries the solve: once more with a new one.
+            Err(_) if keep => (solve_all(false)?, false),
+            result => (result?, keep),
+        };
+        let total = reports.iter().map(|r| r.iterations).sum();
+        w.hierarchy.record(&w.particle_of_row, kept, total);
+        reports
+    } else {
+        // Jacobi: the components are solved side by side, each on its own thread where the
+        // pool has two, instead of each splitting its short passes.
+        w.components
+            .par_iter_mut()
+            .zip(w.solvers.par_iter_mut())
+            .enumerate()
+            .map(|(c, (component, solver))| solve(c, component, solver))
+            .collect::<Result<_, _>>()?
+    };
+    let iterations = reports.iter().map(|r| r.iterations).sum();
+    for c in 0..D {
         for (&i, &x) in w.particle_of_row.iter().zip(&w.components[c].x) {
             let i = i as usize;
             u_star[i][c] = x + w.pressure_force[i][c];
