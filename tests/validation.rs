@@ -69,10 +69,8 @@ fn two_layer_couette_matches_the_piecewise_profile_and_phases_stay_unmixed() {
 }
 
 #[test]
-fn bingham_slump_stops_with_a_monotone_deposit_and_a_block_slumps_past_yield() {
-    // The standing block creeps 5.3 % of H against 5 % (docs/validation.md).
-    let report = check("bingham");
-    assert!(passes_except(&report, &["block rho g H / tau_y = 1"]));
+fn bingham_block_stands_below_yield_slumps_past_it_and_the_slump_stops_with_a_monotone_deposit() {
+    assert!(check("bingham").passed());
 }
 
 #[test]

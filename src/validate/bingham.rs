@@ -122,6 +122,16 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
         standing.corner_displacement,
         0.05,
     );
+    if !fast {
+        // Halving dx must not let it creep more: without the case's density-invariant source
+        // the block lost volume at the floor and yielded at H/40 (docs/validation.md).
+        let finer = block(rho * g * H, dx / 2.0)?;
+        r.below(
+            "block rho g H / tau_y = 1 at H/40: top-corner displacement / H over 2 s",
+            finer.corner_displacement,
+            0.05,
+        );
+    }
     let slumping = block(rho * g * H / 8.0, dx)?;
     r.above(
         "block rho g H / tau_y = 8: height drop / H over 2 s",
