@@ -335,8 +335,8 @@ fn predict_implicit<const D: usize>(
             .collect::<Result<_, _>>()?
     };
     let iterations = reports.iter().map(|r| r.iterations).sum();
-    for c in 0..D {
-        for (&i, &x) in w.particle_of_row.iter().zip(&w.components[c].x) {
+    for (c, component) in w.components.iter().enumerate() {
+        for (&i, &x) in w.particle_of_row.iter().zip(&component.x) {
             let i = i as usize;
             u_star[i][c] = x + w.pressure_force[i][c];
         }
