@@ -16,7 +16,7 @@ use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"ISPHCKPT";
 /// Bump when the payload layout changes; older files are then refused with a message.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 /// Magic, version, payload length, CRC.
 const HEADER: usize = 8 + 4 + 8 + 4;
 
@@ -178,6 +178,8 @@ impl<const D: usize> Checkpoint<D> {
             div_position,
             smoothed_density,
             density_gradient,
+            interface_distance,
+            across_density,
             strain_rate,
             vorticity,
             viscosity,
@@ -203,6 +205,8 @@ impl<const D: usize> Checkpoint<D> {
         w.f64s(div_position);
         w.f64s(smoothed_density);
         w.vectors(density_gradient);
+        w.f64s(interface_distance);
+        w.f64s(across_density);
         w.f64s(strain_rate);
         w.f64s(vorticity);
         w.f64s(viscosity);
@@ -278,6 +282,8 @@ impl<const D: usize> Checkpoint<D> {
             div_position: r.f64s()?,
             smoothed_density: r.f64s()?,
             density_gradient: r.vectors()?,
+            interface_distance: r.f64s()?,
+            across_density: r.f64s()?,
             strain_rate: r.f64s()?,
             vorticity: r.f64s()?,
             viscosity: r.f64s()?,
@@ -305,6 +311,8 @@ impl<const D: usize> Checkpoint<D> {
             particles.div_position.len(),
             particles.smoothed_density.len(),
             particles.density_gradient.len(),
+            particles.interface_distance.len(),
+            particles.across_density.len(),
             particles.strain_rate.len(),
             particles.vorticity.len(),
             particles.viscosity.len(),

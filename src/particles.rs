@@ -38,6 +38,13 @@ pub struct Particles<const D: usize> {
     pub smoothed_density: Vec<f64>,
     /// ∇ρ̃ over fluid neighbours (zero inside one phase).
     pub density_gradient: Vec<Vector<D>>,
+    /// Distance to the interface with another phase, read from the share of the particle's
+    /// own phase in its kernel support (`phases::smooth`); the support's radius where the
+    /// support holds no other phase.
+    pub interface_distance: Vec<f64>,
+    /// The mean own density of the other phases' particles in the support (the particle's own
+    /// density where there are none): the density across the interface.
+    pub across_density: Vec<f64>,
     /// |D| = √(½ D:D) with D = ∇u + ∇uᵀ (paper eq. 17), 1/s.
     pub strain_rate: Vec<f64>,
     /// |Ω| = √(½ W:W) with W = ∇u − ∇uᵀ, 1/s (|D| in simple shear, 0 in pure strain).
@@ -103,6 +110,8 @@ impl<const D: usize> Particles<D> {
         self.volume.push(p.volume);
         self.smoothed_density.push(p.density);
         self.density_gradient.push(Vector::zero());
+        self.interface_distance.push(f64::INFINITY);
+        self.across_density.push(p.density);
         self.strain_rate.push(0.0);
         self.vorticity.push(0.0);
         self.viscosity.push(p.viscosity);
@@ -150,6 +159,8 @@ impl<const D: usize> Particles<D> {
         gather(&mut self.volume, order);
         gather(&mut self.smoothed_density, order);
         gather(&mut self.density_gradient, order);
+        gather(&mut self.interface_distance, order);
+        gather(&mut self.across_density, order);
         gather(&mut self.strain_rate, order);
         gather(&mut self.vorticity, order);
         gather(&mut self.viscosity, order);

@@ -124,6 +124,8 @@ pub struct Settings {
     pub shifting_interface_phase: Option<u16>,
     /// η² in units of h² in the Laplacians (0.01).
     pub eta2_h2: f64,
+    /// The pair density of the pressure terms across an interface between phases.
+    pub interface_density: crate::physics::interface::InterfaceDensity,
     /// Relaxation of the density-invariant PPE source (0: divergence-free only, as the paper).
     pub density_relaxation: f64,
     /// Floor of the time over which that source closes its error, s (0: the step).

@@ -5,6 +5,7 @@
 use crate::linalg::SolveError;
 use crate::neighbours::{Neighbours, OutsideDomain};
 use crate::particles::Kind;
+use crate::physics::interface::{self, InterfaceDensity};
 use crate::physics::pressure::{Ppe, PpeStats};
 use crate::physics::timestep::{self, Limit};
 use crate::physics::{
@@ -384,6 +385,9 @@ pub fn step<const D: usize>(
     // Rheology and phases: |D| (eqs. 17–19), µ(|D|) (§2.4), ρ̃ and µ̃ (eqs. 27–28).
     strain_rate::compute(s, &ws.neighbours.pairs, &mut ws.strain_tensor);
     phases::smooth(s, &ws.neighbours.pairs);
+    if s.settings.interface_density == InterfaceDensity::Sharp {
+        interface::locate(s, &ws.neighbours.pairs);
+    }
     seconds.kernel_sums = laps.lap();
     // Turbulence (eqs. 12–14): ν_T of step n joins µ̃ and the wall-function shear is set; k and
     // ε then advance while the intermediate velocity (eq. 6) and the projection (eqs. 7–9) are

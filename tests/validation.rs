@@ -51,21 +51,11 @@ fn non_newtonian_channel_profiles_and_plugs_match_the_steady_solution() {
     assert!(check("non_newtonian_channel").passed());
 }
 
-/// Every metric of a report except those named in `known_failures`, which are reported (with
-/// their numbers) in docs/validation.md as not yet met.
-fn passes_except(report: &validate::Report, known_failures: &[&str]) -> bool {
-    report
-        .metrics
-        .iter()
-        .filter(|m| !known_failures.iter().any(|k| m.name.starts_with(k)))
-        .all(|m| m.passed)
-}
-
 #[test]
-fn two_layer_couette_matches_the_piecewise_profile_and_phases_stay_unmixed() {
-    // The heavy-under-light tank at rest does not yet keep still (docs/validation.md).
-    let report = check("two_phase");
-    assert!(passes_except(&report, &["two-phase hydrostatic"]));
+fn two_layer_couette_matches_the_piecewise_profile_and_a_layered_tank_stays_at_rest() {
+    // The fast tank (dx = 0.02 m, 1 s); at dx = 0.01 m a slowly growing mode sets in after
+    // about 1.2 s (docs/validation.md, two-phase hydrostatic).
+    assert!(check("two_phase").passed());
 }
 
 #[test]

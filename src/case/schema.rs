@@ -111,6 +111,10 @@ pub struct SolverSettings {
     pub tolerance: f64,
     #[serde(default = "defaults::max_iterations")]
     pub max_iterations: usize,
+    /// The pair density of the PPE and the pressure gradient across an interface between
+    /// phases: `smoothed` (from the colour-smoothed ρ̃) or `sharp` (`physics::interface`).
+    #[serde(default)]
+    pub interface_density: crate::physics::interface::InterfaceDensity,
     /// Relaxation of a density-invariant PPE source, per step (0: off, the paper's
     /// divergence-free projection).
     #[serde(default)]
@@ -142,6 +146,7 @@ impl Default for SolverSettings {
         Self {
             tolerance: defaults::tolerance(),
             max_iterations: defaults::max_iterations(),
+            interface_density: Default::default(),
             density_relaxation: 0.0,
             density_relaxation_time: 0.0,
             runaway_speed: 0.0,

@@ -4,6 +4,7 @@
 pub mod advect;
 pub mod free_surface;
 pub mod gradient;
+pub mod interface;
 pub mod phases;
 pub mod pressure;
 pub mod rheology;

@@ -13,6 +13,7 @@ use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
 use crate::physics::free_surface::fills;
 use crate::physics::gradient::corrected_grad;
+use crate::physics::interface::{self, InterfaceDensity};
 use crate::physics::walls;
 use crate::state::State;
 use crate::vector::{Matrix, Vector};
@@ -198,9 +199,11 @@ fn surface_ramp(div_position: f64, threshold: f64, band: f64) -> f64 {
 /// Row of wall particle w: p_w − Σ_f ω_f p_f = ∇p_w·Σ_f ω_f (ρ_fw/ρ̃_w)(r_w − r_f), with Shepard weights
 /// ω_f over fluid neighbours and the wall's pressure gradient ρ̃(g_t + a_n n). Exact for the
 /// hydrostatic field, including at a waterline and in corners.
+#[allow(clippy::too_many_arguments)]
 fn wall_row<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
+    mode: InterfaceDensity,
     w: usize,
     r: usize,
     row_of: &[u32],
@@ -231,8 +234,13 @@ fn wall_row<const D: usize>(
         if p.kind[f] == Kind::Fluid {
             let weight = p.volume[f] * pairs.w[k] / total;
             entries.push((row_of[f], -weight));
-            // Density at the midpoint of the path from f to the wall, from f's ρ̃ and ∇ρ̃.
-            let path = p.smoothed_density[f] + 0.5 * p.density_gradient[f].dot(&pairs.rij[k]);
+            let path = match mode {
+                // Density at the midpoint of the path from f to the wall, from f's ρ̃ and ∇ρ̃.
+                InterfaceDensity::Smoothed => {
+                    p.smoothed_density[f] + 0.5 * p.density_gradient[f].dot(&pairs.rij[k])
+                }
+                InterfaceDensity::Sharp => interface::sharp_path_density(p, f, w),
+            };
             offset += pairs.rij[k] * (weight * path / rho_wall);
         }
     }
@@ -245,8 +253,17 @@ fn wall_row<const D: usize>(
 /// PPE and the pressure gradient keeps a layered fluid at rest where the endpoint mean would
 /// not. One phase: ρ̃ is uniform and this is ρ.
 #[inline]
-fn pair_density<const D: usize>(p: &Particles<D>, pairs: &PairList<D>, i: usize, k: usize) -> f64 {
+fn pair_density<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    mode: InterfaceDensity,
+    i: usize,
+    k: usize,
+) -> f64 {
     let j = pairs.neighbour[k] as usize;
+    if mode == InterfaceDensity::Sharp {
+        return interface::sharp_path_density(p, i, j);
+    }
     let rho_i = p.smoothed_density[i];
     if p.kind[j] != Kind::Fluid {
         // A wall stands in for the fluid beside i: the density halfway along the path, from
@@ -402,6 +419,7 @@ impl<const D: usize> Ppe<D> {
         let eta2 = s.eta2();
         let (threshold, band) = (s.settings.free_surface_threshold, s.settings.surface_ramp);
         let relaxation = s.settings.density_relaxation;
+        let mode = s.settings.interface_density;
         // β(φ − φ₀)/Δt² would impose a velocity ∝ 1/Δt: with a short step (one fast splash
         // particle, the step that lands on the end time) it throws the whole fluid, which
         // shortens the step further. Over at least τ the velocity stays bounded.
@@ -422,7 +440,7 @@ impl<const D: usize> Ppe<D> {
                 return 0.0;
             }
             if row_kind[r] == RowKind::Wall {
-                return wall_row(p, pairs, i, r, row_of, wall_gradient, entries);
+                return wall_row(p, pairs, mode, i, r, row_of, wall_gradient, entries);
             }
             let mut diag = 0.0;
             let mut rhs = -div_u_star[i] / dt;
@@ -456,7 +474,7 @@ impl<const D: usize> Ppe<D> {
                 // keep the flux form ∇·(∇p/ρ).
                 let a = (density_free_laplacian(p, pairs, j, k, eta2)
                     + p.volume[j] * moment.dot(&corrected_grad(&l[i], pairs, k)))
-                    / pair_density(p, pairs, i, k);
+                    / pair_density(p, pairs, mode, i, k);
                 let (col, offset) = if p.kind[j] == Kind::Dummy {
                     let w = p.wall_owner[j] as usize;
                     (row_of[w], walls::dummy_pressure_offset(p, j, wall_gradient))
@@ -538,7 +556,7 @@ impl<const D: usize> Ppe<D> {
             self.solution.iter_mut().for_each(|x| *x -= mean);
         }
         self.write_pressures(&mut s.particles);
-        correct_velocity(&mut s.particles, pairs, l, u_star, dt);
+        correct_velocity(&mut s.particles, pairs, l, mode, u_star, dt);
         let wall_velocity = |b: u16| s.wall_velocity(b);
         let p = &s.particles;
         divergence(
@@ -636,6 +654,7 @@ fn correct_velocity<const D: usize>(
     p: &mut Particles<D>,
     pairs: &PairList<D>,
     l: &[Matrix<D>],
+    mode: InterfaceDensity,
     u_star: &[Vector<D>],
     dt: f64,
 ) {
@@ -646,7 +665,7 @@ fn correct_velocity<const D: usize>(
             if p.kind[i] != Kind::Fluid {
                 return p.velocity[i];
             }
-            u_star[i] - pressure_gradient(p, pairs, l, i) * dt
+            u_star[i] - pressure_gradient(p, pairs, l, mode, i) * dt
         })
         .collect();
     p.velocity = new;
@@ -660,6 +679,7 @@ pub fn pressure_gradient<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
     l: &[Matrix<D>],
+    mode: InterfaceDensity,
     i: usize,
 ) -> Vector<D> {
     let pi = p.pressure[i];
@@ -670,7 +690,7 @@ pub fn pressure_gradient<const D: usize>(
             continue;
         }
         g += corrected_grad(&l[i], pairs, k)
-            * (p.volume[j] * (p.pressure[j] - pi) / pair_density(p, pairs, i, k));
+            * (p.volume[j] * (p.pressure[j] - pi) / pair_density(p, pairs, mode, i, k));
     }
     g
 }

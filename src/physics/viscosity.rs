@@ -240,7 +240,7 @@ fn predict_implicit<const D: usize>(
     w.pressure_force.clear();
     w.pressure_force.par_extend((0..n).into_par_iter().map(|i| {
         if p.kind[i] == Kind::Fluid {
-            pressure::pressure_gradient(p, pairs, correction, i) * dt
+            pressure::pressure_gradient(p, pairs, correction, s.settings.interface_density, i) * dt
         } else {
             Vector::zero()
         }
