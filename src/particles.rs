@@ -21,7 +21,8 @@ pub struct Particles<const D: usize> {
     pub id: Vec<u32>,
     pub kind: Vec<Kind>,
     /// Material index (into the case's material list). Walls carry the material whose density
-    /// extrapolates pressure into their dummy layers.
+    /// extrapolates pressure into their dummy layers; with `solver.interface_density = "sharp"`,
+    /// the majority phase of the fluid beside them, updated every step (`interface::locate`).
     pub phase: Vec<u16>,
     pub position: Vec<Vector<D>>,
     pub velocity: Vec<Vector<D>>,
@@ -39,11 +40,11 @@ pub struct Particles<const D: usize> {
     /// ∇ρ̃ over fluid neighbours (zero inside one phase).
     pub density_gradient: Vec<Vector<D>>,
     /// Distance to the interface with another phase, read from the share of the particle's
-    /// own phase in its kernel support (`phases::smooth`); the support's radius where the
-    /// support holds no other phase.
+    /// own phase in its kernel support; infinite where the support holds no other phase. Set
+    /// by `interface::locate` with `solver.interface_density = "sharp"` only.
     pub interface_distance: Vec<f64>,
     /// The mean own density of the other phases' particles in the support (the particle's own
-    /// density where there are none): the density across the interface.
+    /// density where there are none); for a wall, that of the fluid beside it (`sharp` only).
     pub across_density: Vec<f64>,
     /// |D| = √(½ D:D) with D = ∇u + ∇uᵀ (paper eq. 17), 1/s.
     pub strain_rate: Vec<f64>,

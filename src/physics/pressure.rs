@@ -251,7 +251,8 @@ fn wall_row<const D: usize>(
 /// ends: (ρ̃_i + ρ̃_j)/2 + (∇ρ̃_i − ∇ρ̃_j)·(r_j − r_i)/12, kept between the two end values. The
 /// pressure difference of a fluid at rest is exactly g times this integral, so using it in the
 /// PPE and the pressure gradient keeps a layered fluid at rest where the endpoint mean would
-/// not. One phase: ρ̃ is uniform and this is ρ.
+/// not. One phase: ρ̃ is uniform and this is ρ. With `InterfaceDensity::Sharp`, the sharp
+/// layered density's path mean instead (`interface::sharp_path_density`).
 #[inline]
 fn pair_density<const D: usize>(
     p: &Particles<D>,
