@@ -127,18 +127,17 @@ fn run_one(sets: &[String], until: f64) -> Result<(Outcome, ViscosityLaw, f64, f
 pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let mut r = Report::new("non_newtonian_channel", fast);
     // Every model implicitly at 2H/20. Explicitly, the model that is not stiff, and in the full
-    // run the Bingham channel too: its Δt is bounded by α µ_B (about 2e-6 s, 2e5 steps per
-    // 0.5 s, some ten minutes here), so the other stiff models are not repeated explicitly.
-    // (At 2H/40 the periodic channel's pressure system is too close to singular for Jacobi-
-    // BiCGSTAB to converge reliably.)
+    // run the stiff ones too: their Δt is bounded by the capped or plateau viscosity (3e4 to
+    // 2.4e5 steps per 0.5 s, 3 to 21 minutes each here, 38 minutes in all). (At 2H/40 the periodic
+    // channel's pressure system is too close to singular for Jacobi-BiCGSTAB to converge
+    // reliably.)
     let until = 1.0;
     let mut timing = Vec::new();
     let mut fig = Figure::new("non-Newtonian channel: steady u(y)", "u_x (m/s)", "y (m)");
     for m in MODELS.iter() {
         for scheme in ["implicit", "explicit"] {
             let stiff = m.label != "power law n = 1.5";
-            let bingham = m.label.starts_with("Bingham");
-            if scheme == "explicit" && stiff && (fast || !bingham) {
+            if scheme == "explicit" && stiff && fast {
                 continue;
             }
             let dx = 1e-3;
