@@ -102,25 +102,30 @@ pub fn locate<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
     let walls: Vec<Option<WallSide>> = (0..p.len())
         .into_par_iter()
         .with_min_len(256)
-        .map(|w| {
-            if p.kind[w] != Kind::Wall {
-                return None;
-            }
-            let (mut weight, mut mass) = (vec![0.0; phases], vec![0.0; phases]);
-            for k in pairs.range(w) {
-                let j = pairs.neighbour[k] as usize;
-                if p.kind[j] == Kind::Fluid {
-                    let wj = p.volume[j] * pairs.w[k];
-                    weight[p.phase[j] as usize] += wj;
-                    mass[p.phase[j] as usize] += wj * p.density[j];
+        // Per-phase sums in buffers kept per task, not allocated per particle.
+        .map_init(
+            || (vec![0.0; phases], vec![0.0; phases]),
+            |(weight, mass), w| {
+                if p.kind[w] != Kind::Wall {
+                    return None;
                 }
-            }
-            let side = (0..phases).max_by(|&a, &b| weight[a].total_cmp(&weight[b]))?;
-            (weight[side] > 0.0).then(|| WallSide {
-                phase: side as u16,
-                density: mass[side] / weight[side],
-            })
-        })
+                weight.fill(0.0);
+                mass.fill(0.0);
+                for k in pairs.range(w) {
+                    let j = pairs.neighbour[k] as usize;
+                    if p.kind[j] == Kind::Fluid {
+                        let wj = p.volume[j] * pairs.w[k];
+                        weight[p.phase[j] as usize] += wj;
+                        mass[p.phase[j] as usize] += wj * p.density[j];
+                    }
+                }
+                let side = (0..phases).max_by(|&a, &b| weight[a].total_cmp(&weight[b]))?;
+                (weight[side] > 0.0).then(|| WallSide {
+                    phase: side as u16,
+                    density: mass[side] / weight[side],
+                })
+            },
+        )
         .collect();
     // The phase a particle counts as in a share: its own, or for a wall or dummy that of the
     // fluid beside its wall (none: no fluid near).
