@@ -179,7 +179,7 @@ impl<const D: usize> Checkpoint<D> {
             smoothed_density,
             density_gradient,
             interface_distance,
-            across_density,
+            side_density,
             strain_rate,
             vorticity,
             viscosity,
@@ -206,7 +206,7 @@ impl<const D: usize> Checkpoint<D> {
         w.f64s(smoothed_density);
         w.vectors(density_gradient);
         w.f64s(interface_distance);
-        w.f64s(across_density);
+        w.f64s(side_density);
         w.f64s(strain_rate);
         w.f64s(vorticity);
         w.f64s(viscosity);
@@ -283,7 +283,7 @@ impl<const D: usize> Checkpoint<D> {
             smoothed_density: r.f64s()?,
             density_gradient: r.vectors()?,
             interface_distance: r.f64s()?,
-            across_density: r.f64s()?,
+            side_density: r.f64s()?,
             strain_rate: r.f64s()?,
             vorticity: r.f64s()?,
             viscosity: r.f64s()?,
@@ -312,7 +312,7 @@ impl<const D: usize> Checkpoint<D> {
             particles.smoothed_density.len(),
             particles.density_gradient.len(),
             particles.interface_distance.len(),
-            particles.across_density.len(),
+            particles.side_density.len(),
             particles.strain_rate.len(),
             particles.vorticity.len(),
             particles.viscosity.len(),

@@ -43,9 +43,9 @@ pub struct Particles<const D: usize> {
     /// own phase in its kernel support; infinite where the support holds no other phase. Set
     /// by `interface::locate` with `solver.interface_density = "sharp"` only.
     pub interface_distance: Vec<f64>,
-    /// The mean own density of the other phases' particles in the support (the particle's own
-    /// density where there are none); for a wall, that of the fluid beside it (`sharp` only).
-    pub across_density: Vec<f64>,
+    /// For a wall, the mean own density of the fluid beside it, which the wall stands for in
+    /// the sharp path densities (`interface::locate`, `sharp` only); other particles: their own.
+    pub side_density: Vec<f64>,
     /// |D| = √(½ D:D) with D = ∇u + ∇uᵀ (paper eq. 17), 1/s.
     pub strain_rate: Vec<f64>,
     /// |Ω| = √(½ W:W) with W = ∇u − ∇uᵀ, 1/s (|D| in simple shear, 0 in pure strain).
@@ -112,7 +112,7 @@ impl<const D: usize> Particles<D> {
         self.smoothed_density.push(p.density);
         self.density_gradient.push(Vector::zero());
         self.interface_distance.push(f64::INFINITY);
-        self.across_density.push(p.density);
+        self.side_density.push(p.density);
         self.strain_rate.push(0.0);
         self.vorticity.push(0.0);
         self.viscosity.push(p.viscosity);
@@ -161,7 +161,7 @@ impl<const D: usize> Particles<D> {
         gather(&mut self.smoothed_density, order);
         gather(&mut self.density_gradient, order);
         gather(&mut self.interface_distance, order);
-        gather(&mut self.across_density, order);
+        gather(&mut self.side_density, order);
         gather(&mut self.strain_rate, order);
         gather(&mut self.vorticity, order);
         gather(&mut self.viscosity, order);

@@ -91,8 +91,8 @@ struct WallSide {
 }
 
 /// Writes where every fluid and wall particle stands relative to an interface (for `Sharp`):
-/// `interface_distance` from the share of the particle's phase in its support, and
-/// `across_density`. A wall takes the phase and density of the fluid beside it, and walls and
+/// `interface_distance` from the share of the particle's phase in its support, and for walls
+/// `side_density`. A wall takes the phase and density of the fluid beside it, and walls and
 /// dummies count as that fluid in every share, so that a support cut by a wall reads the same
 /// share as a full one (the wall and dummy layers continue the lattice).
 pub fn locate<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
@@ -144,8 +144,7 @@ pub fn locate<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
                 return (f64::INFINITY, p.density[i]);
             };
             let self_weight = p.volume[i] * w0;
-            let (mut own, mut total, mut other, mut other_mass) =
-                (self_weight, self_weight, 0.0, 0.0);
+            let (mut own, mut total) = (self_weight, self_weight);
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
                 let Some(phase_j) = phase_of(j) else { continue };
@@ -153,23 +152,16 @@ pub fn locate<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
                 total += wj;
                 if phase_j == phase {
                     own += wj;
-                } else if p.kind[j] == Kind::Fluid {
-                    other += wj;
-                    other_mass += wj * p.density[j];
                 }
             }
-            let across = match walls[i] {
-                Some(side) => side.density,
-                None if other > 0.0 => other_mass / other,
-                None => p.density[i],
-            };
-            (distance(&shares, own / total), across)
+            let side_density = walls[i].map_or(p.density[i], |side| side.density);
+            (distance(&shares, own / total), side_density)
         })
         .collect();
     let p = &mut s.particles;
-    for (i, (d, across)) in located.into_iter().enumerate() {
+    for (i, (d, side_density)) in located.into_iter().enumerate() {
         p.interface_distance[i] = d;
-        p.across_density[i] = across;
+        p.side_density[i] = side_density;
         if let Some(side) = walls[i] {
             p.phase[i] = side.phase;
         }
@@ -183,10 +175,10 @@ pub fn sharp_path_density<const D: usize>(p: &Particles<D>, i: usize, j: usize) 
     let own_i = p.density[i];
     let (j, own_j) = match p.kind[j] {
         Kind::Fluid => (j, p.density[j]),
-        Kind::Wall => (j, p.across_density[j]),
+        Kind::Wall => (j, p.side_density[j]),
         Kind::Dummy => {
             let w = p.wall_owner[j] as usize;
-            (w, p.across_density[w])
+            (w, p.side_density[w])
         }
     };
     if p.phase[i] == p.phase[j] {
