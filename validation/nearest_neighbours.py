@@ -15,21 +15,8 @@ import glob
 import os
 
 import numpy as np
-import vtk
 from scipy.spatial import cKDTree
-from vtk.util.numpy_support import vtk_to_numpy
-
-
-def frame_arrays(path):
-    reader = vtk.vtkXMLUnstructuredGridReader()
-    reader.SetFileName(path)
-    reader.Update()
-    grid = reader.GetOutput()
-    data = grid.GetPointData()
-    points = vtk_to_numpy(grid.GetPoints().GetData())[:, :2]
-    kind = vtk_to_numpy(data.GetArray("kind"))
-    phase = vtk_to_numpy(data.GetArray("phase"))
-    return points, kind, phase
+from vtu_frames import frame_arrays
 
 
 def main():
@@ -45,7 +32,8 @@ def main():
         raise SystemExit(f"no frames in {args.run_dir}/particles")
     print("frame, min, p1, p5, median (in dx), nearer than dx/2")
     for path in frames[:: args.every]:
-        points, kind, phase = frame_arrays(path)
+        a = frame_arrays(path, ("kind", "phase"))
+        points, kind, phase = a["position"], a["kind"], a["phase"]
         keep = kind == 0
         if args.phase is not None:
             keep &= phase == args.phase

@@ -17,22 +17,9 @@ import math
 import os
 
 import numpy as np
-import vtk
-from vtk.util.numpy_support import vtk_to_numpy
+from vtu_frames import frame_arrays
 
 SCALE = 675.0
-
-
-def frame_arrays(path):
-    reader = vtk.vtkXMLUnstructuredGridReader()
-    reader.SetFileName(path)
-    reader.Update()
-    grid = reader.GetOutput()
-    data = grid.GetPointData()
-    arrays = {"position": vtk_to_numpy(grid.GetPoints().GetData())[:, :2]}
-    for name in ("kind", "phase", "velocity", "viscosity", "saturation"):
-        arrays[name] = vtk_to_numpy(data.GetArray(name))
-    return arrays
 
 
 def frame_times(run_dir):
@@ -59,7 +46,7 @@ def main():
     frames = sorted(glob.glob(os.path.join(args.run_dir, "particles", "*.vtu")))
     print("t_after_impact_s  saturated  median_mu_saturated_Pa_s  median_x_m  median_speed_m_s")
     for path in frames[:: args.every]:
-        a = frame_arrays(path)
+        a = frame_arrays(path, ("kind", "phase", "velocity", "viscosity", "saturation"))
         slide = (a["kind"] == 0) & (a["phase"] == args.phase)
         wet = slide & (a["saturation"] > 0.99)
         speed = np.linalg.norm(a["velocity"][slide][:, :2], axis=1) * math.sqrt(SCALE)
