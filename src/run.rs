@@ -288,7 +288,7 @@ struct Progress {
     probes: Vec<ProbeProgress>,
 }
 
-const STEP_COLUMNS: [&str; 12] = [
+const STEP_COLUMNS: [&str; 13] = [
     "time_s",
     "dt_s",
     "dt_limit",
@@ -300,6 +300,7 @@ const STEP_COLUMNS: [&str; 12] = [
     "min_spacing_dx",
     "max_speed_m_s",
     "viscous_iterations",
+    "viscous_rows",
     "turbulence_iterations",
 ];
 
@@ -514,6 +515,7 @@ pub fn run(
                 stats.min_spacing_dx,
                 stats.max_speed,
                 stats.viscous_iterations as f64,
+                stats.viscous_rows as f64,
                 stats.turbulence_iterations as f64,
             ])
             .map_err(io)?;

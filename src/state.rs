@@ -161,6 +161,9 @@ pub struct Settings {
     pub viscous_tolerance: f64,
     pub viscous_max_iterations: usize,
     pub viscous_preconditioner: crate::linalg::Preconditioner,
+    /// Rows of the implicit solve at or below this explicit viscous number Δt Σ_j c_ij are
+    /// stepped explicitly instead (0: all rows implicit).
+    pub viscous_implicit_above: f64,
     /// k-ε model constants; `None` when no material is turbulent.
     pub turbulence: Option<crate::physics::turbulence::KEpsilon>,
 }

@@ -66,6 +66,8 @@ pub struct StepStats {
     pub ppe: PpeStats,
     /// Iterations of the implicit viscous solve (0 when explicit).
     pub viscous_iterations: usize,
+    /// Rows of the implicit viscous solve (0 when explicit; see `viscous.implicit_above`).
+    pub viscous_rows: usize,
     /// Iterations of the k and ε solves (0 without turbulence).
     pub turbulence_iterations: usize,
     pub max_shift_dx: f64,
@@ -524,6 +526,7 @@ pub fn step<const D: usize>(
         limit,
         ppe,
         viscous_iterations: viscous.iterations,
+        viscous_rows: viscous.rows,
         turbulence_iterations,
         max_shift_dx,
         min_spacing_dx,

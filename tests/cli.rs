@@ -75,7 +75,7 @@ fn a_run_writes_frames_probes_and_a_summary() {
     assert!(steps.starts_with(
         "time_s,dt_s,dt_limit,ppe_iterations,ppe_residual,max_shift_dx,\
          strain_before,strain_after,min_spacing_dx,max_speed_m_s,\
-         viscous_iterations,turbulence_iterations\n"
+         viscous_iterations,viscous_rows,turbulence_iterations\n"
     ));
     let summary = summary_of(&out);
     assert_eq!(summary["finished"], true);
@@ -282,6 +282,20 @@ fn rheology_and_viscous_settings_that_cannot_work_are_refused_by_key() {
         "{}",
         stderr(&o)
     );
+    // Explicit rows above a viscous number of 1 would not be stable; and only the implicit
+    // scheme has rows to choose.
+    for sets in [
+        ["viscous.implicit_above=1.5", "viscous.scheme=implicit"],
+        ["viscous.implicit_above=0.4", "viscous.scheme=explicit"],
+    ] {
+        let o = isph(&["check", case, "--set", sets[0], "--set", sets[1]]);
+        assert!(!o.status.success());
+        assert!(
+            stderr(&o).contains("viscous.implicit_above"),
+            "{}",
+            stderr(&o)
+        );
+    }
 }
 
 #[test]

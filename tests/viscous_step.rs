@@ -2,8 +2,10 @@
 //! at a Δt the viscosity does not limit, and reaches the same flow as the explicit step.
 
 use isph::case;
+use isph::particles::Kind;
 use isph::physics::timestep::Limit;
 use isph::simulation::Simulation;
+use isph::vector::Vector;
 use std::path::Path;
 
 fn channel(scheme: &str) -> Simulation<2> {
@@ -54,7 +56,7 @@ fn a_multigrid_preconditioned_viscous_solve_gives_the_jacobi_flow_in_fewer_itera
         }
         let p = &sim.state.particles;
         let u: Vec<f64> = (0..p.len())
-            .filter(|&i| p.kind[i] == isph::particles::Kind::Fluid)
+            .filter(|&i| p.kind[i] == Kind::Fluid)
             .map(|i| p.velocity[i][0])
             .collect();
         (u, iterations)
@@ -91,7 +93,7 @@ fn implicit_and_explicit_steps_give_the_same_start_up() {
         sim.advance_to(0.05).expect("runs");
         let p = &sim.state.particles;
         (0..p.len())
-            .filter(|&i| p.kind[i] == isph::particles::Kind::Fluid)
+            .filter(|&i| p.kind[i] == Kind::Fluid)
             .map(|i| p.velocity[i][0])
             .fold(0.0, f64::max)
     };
@@ -141,4 +143,63 @@ fn a_kept_viscous_hierarchy_gives_the_flow_of_a_new_one_and_restarts_exactly() {
         .zip(&b)
         .fold(0.0f64, |m, (x, y)| m.max((*x - *y).norm()));
     assert!(worst < 1e-3 * scale, "differ by {worst:.3e} of {scale:.3e}");
+}
+
+/// The two-layer Couette flow (viscosity ratio 100) at a fixed Δt: at 0.25 ms the explicit
+/// viscous number of the upper layer's rows (µ = 10⁻³ Pa·s) is about 0.2, of the lower's
+/// (0.1 Pa·s) about 20, whose explicit step would need Δt ≈ 5 µs.
+fn couette_with(dt: f64, implicit_above: f64) -> Simulation<2> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/two_layer_couette.toml");
+    let sets = [
+        format!("time.dt_max={dt}"),
+        format!("viscous.implicit_above={implicit_above}"),
+    ];
+    let c = case::load(&path, &sets).expect("case loads");
+    Simulation::from_case(&c).expect("case builds")
+}
+
+fn largest_difference(a: &[Vector<2>], b: &[Vector<2>]) -> f64 {
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((*x - *y).norm()))
+}
+
+#[test]
+fn only_the_stiff_rows_are_solved_for_and_the_flow_converges_to_that_of_the_whole_solve() {
+    // Start-up to 50 ms with both schemes at Δt and Δt/2: the explicit rows see their
+    // neighbours' velocities one step late, a first-order error in Δt like backward Euler's own.
+    let mut differences = Vec::new();
+    for (dt, steps) in [(2.5e-4, 200), (1.25e-4, 400)] {
+        let (mut mixed, mut whole) = (couette_with(dt, 0.4), couette_with(dt, 0.0));
+        let p = &whole.state.particles;
+        let fluid = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).count();
+        let lower = (0..p.len())
+            .filter(|&i| p.kind[i] == Kind::Fluid && p.phase[i] == 0)
+            .count();
+        let (mut fewest, mut most) = (usize::MAX, 0);
+        for _ in 0..steps {
+            let s = mixed.step(f64::INFINITY).expect("mixed step");
+            assert_ne!(s.limit, Limit::Viscous);
+            (fewest, most) = (fewest.min(s.viscous_rows), most.max(s.viscous_rows));
+            let all = whole.step(f64::INFINITY).expect("whole step");
+            assert_eq!(all.viscous_rows, fluid);
+        }
+        // The stiff layer is solved for (less, at the shorter step, its row at the interface,
+        // whose blended viscosity is the weaker layer's), and at most a band of the other.
+        assert!(
+            4 * fewest > 3 * lower && most < lower + (fluid - lower) / 4,
+            "Δt {dt:e}: {fewest}–{most} rows of {fluid} fluid particles, {lower} in the stiff layer"
+        );
+        let wall_speed = 1e-4;
+        differences.push(
+            largest_difference(
+                &mixed.state.particles.velocity,
+                &whole.state.particles.velocity,
+            ) / wall_speed,
+        );
+    }
+    assert!(
+        differences[0] < 3e-3 && differences[1] < 0.6 * differences[0],
+        "largest difference / wall speed at Δt and Δt/2: {differences:?}"
+    );
 }

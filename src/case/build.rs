@@ -284,6 +284,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         viscous_tolerance: case.viscous.tolerance,
         viscous_max_iterations: case.viscous.max_iterations,
         viscous_preconditioner: case.viscous.preconditioner,
+        viscous_implicit_above: case.viscous.implicit_above,
         turbulence: turbulent.then_some(case.turbulence),
     };
     let state = State {

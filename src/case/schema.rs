@@ -176,6 +176,10 @@ pub struct ViscousSettings {
     /// Preconditioner of the implicit solve.
     #[serde(default)]
     pub preconditioner: crate::linalg::Preconditioner,
+    /// Rows whose explicit viscous number Δt Σ_j c_ij is at most this are stepped explicitly
+    /// by the implicit scheme (0: every row implicit).
+    #[serde(default)]
+    pub implicit_above: f64,
 }
 
 impl Default for ViscousSettings {
@@ -187,6 +191,7 @@ impl Default for ViscousSettings {
             scheme: defaults::viscous_scheme(),
             tolerance: defaults::viscous_tolerance(),
             max_iterations: defaults::max_iterations(),
+            implicit_above: 0.0,
         }
     }
 }

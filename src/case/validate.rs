@@ -116,6 +116,17 @@ pub fn check(c: &Case) -> Vec<String> {
             "viscous.operator = stress_divergence with viscous.scheme = implicit: the implicit step uses the Morris operator; choose one of them".into(),
         );
     }
+    let above = c.viscous.implicit_above;
+    if !(0.0..=1.0).contains(&above) {
+        // Above 1 an explicit row's new velocity is no longer a weighted mean of the old ones.
+        p.push(format!(
+            "viscous.implicit_above = {above}: must be between 0 (every row implicit) and 1 (the explicit step's stability limit)"
+        ));
+    } else if above > 0.0 && c.viscous.scheme != Scheme::Implicit {
+        p.push(format!(
+            "viscous.implicit_above = {above} with viscous.scheme = explicit: it chooses the rows of the implicit solve; set viscous.scheme = \"implicit\" or remove it"
+        ));
+    }
     if c.viscous.max_iterations == 0 {
         p.push("viscous.max_iterations = 0: must be at least 1".into());
     }

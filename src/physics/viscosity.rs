@@ -9,7 +9,10 @@
 //!
 //! The implicit form (backward Euler in the viscous term, Picard-linearised: µ̃ from uⁿ) solves
 //! (I − Δt V) u* = uⁿ + Δt g with the project's BiCGSTAB, one solve per velocity component, so
-//! the viscous limit no longer bounds Δt.
+//! the viscous limit no longer bounds Δt. With `viscous.implicit_above` > 0 only the rows whose
+//! explicit viscous number Δt Σ_j c_ij exceeds it are solved for (the stiff slide, not the
+//! water around it); the others are stepped explicitly, and the solved rows see their velocities
+//! uⁿ as given.
 
 use crate::linalg::{BiCgStab, CsrMatrix, HierarchyAge, Preconditioner, SolveError, SolveReport};
 use crate::neighbours::PairList;
@@ -92,6 +95,21 @@ fn morris_couplings<const D: usize>(
     }
 }
 
+/// Δt Σ_j c_ij of fluid particle i: at most 1, its explicit step is a weighted mean of the old
+/// velocities around it, and so stable.
+fn explicit_viscous_number<const D: usize>(
+    s: &State<D>,
+    pairs: &PairList<D>,
+    i: usize,
+    dt: f64,
+) -> f64 {
+    let mut sum = 0.0;
+    morris_couplings(s, pairs, i, |c| match c {
+        Coupling::Fluid { c, .. } | Coupling::Wall { c, .. } => sum += c,
+    });
+    dt * sum
+}
+
 fn morris_acceleration<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: usize) -> Vector<D> {
     let p = &s.particles;
     let mut a = Vector::zero();
@@ -142,8 +160,10 @@ fn stress_divergence<const D: usize>(
 pub struct ImplicitSolve<const D: usize> {
     /// The particle of each row: the fluid particles only, as the walls' velocities are given.
     particle_of_row: Vec<u32>,
-    /// The row of each particle (`pressure::NO_ROW` for walls and dummies).
+    /// The row of each particle (`pressure::NO_ROW` for walls, dummies and explicit rows).
     row_of: Vec<u32>,
+    /// Fluid particles stepped explicitly (`viscous.implicit_above`).
+    explicit: Vec<bool>,
     matrix: CsrMatrix,
     /// Δt ∇pⁿ/ρ of every particle.
     pressure_force: Vec<Vector<D>>,
@@ -168,6 +188,8 @@ struct ComponentSolve {
 pub struct ViscousStats {
     /// BiCGSTAB iterations summed over the components (0 when explicit).
     pub iterations: usize,
+    /// Rows of the implicit solve (0 when explicit).
+    pub rows: usize,
 }
 
 /// What the viscous stage reads besides the state, all at r*.
@@ -201,7 +223,7 @@ pub fn predict<const D: usize>(
     if st.viscous_scheme == Scheme::Implicit {
         return predict_implicit(s, inputs, dt, u_star, implicit);
     }
-    let (p, pairs) = (&s.particles, inputs.pairs);
+    let p = &s.particles;
     u_star.resize(p.len(), Vector::zero());
     u_star
         .par_iter_mut()
@@ -209,18 +231,27 @@ pub fn predict<const D: usize>(
         .with_min_len(256)
         .for_each(|(i, u)| {
             *u = if p.kind[i] == Kind::Fluid {
-                let a = match st.viscous_operator {
-                    Operator::Morris => morris_acceleration(s, pairs, i),
-                    Operator::StressDivergence => {
-                        stress_divergence(s, pairs, inputs.strain_tensor, i)
-                    }
-                };
-                p.velocity[i] + (a + inputs.wall_shear(i) + s.gravity) * dt
+                explicit_velocity(s, inputs, i, dt)
             } else {
                 p.velocity[i]
             };
         });
     Ok(ViscousStats::default())
+}
+
+/// uⁿ + Δt (∇·τ/ρ + wall shear + g) of fluid particle i.
+fn explicit_velocity<const D: usize>(
+    s: &State<D>,
+    inputs: &Inputs<D>,
+    i: usize,
+    dt: f64,
+) -> Vector<D> {
+    let pairs = inputs.pairs;
+    let a = match s.settings.viscous_operator {
+        Operator::Morris => morris_acceleration(s, pairs, i),
+        Operator::StressDivergence => stress_divergence(s, pairs, inputs.strain_tensor, i),
+    };
+    s.particles.velocity[i] + (a + inputs.wall_shear(i) + s.gravity) * dt
 }
 
 /// The implicit solve sees the last pressure gradient as a force, and it is added back after:
@@ -237,17 +268,27 @@ fn predict_implicit<const D: usize>(
 ) -> Result<ViscousStats, SolveError> {
     let (p, pairs, correction) = (&s.particles, inputs.pairs, inputs.correction);
     let n = p.len();
+    let above = s.settings.viscous_implicit_above;
+    w.explicit.clear();
+    w.explicit
+        .par_extend((0..n).into_par_iter().with_min_len(256).map(|i| {
+            above > 0.0
+                && p.kind[i] == Kind::Fluid
+                && explicit_viscous_number(s, pairs, i, dt) <= above
+        }));
+    let explicit = &w.explicit;
     w.pressure_force.clear();
     w.pressure_force.par_extend((0..n).into_par_iter().map(|i| {
-        if p.kind[i] == Kind::Fluid {
+        if p.kind[i] == Kind::Fluid && !explicit[i] {
             pressure::pressure_gradient(p, pairs, correction, s.settings.interface_density, i) * dt
         } else {
             Vector::zero()
         }
     }));
     w.particle_of_row.clear();
-    w.particle_of_row
-        .extend((0..n as u32).filter(|&i| p.kind[i as usize] == Kind::Fluid));
+    w.particle_of_row.extend(
+        (0..n as u32).filter(|&i| p.kind[i as usize] == Kind::Fluid && !explicit[i as usize]),
+    );
     w.row_of.clear();
     w.row_of.resize(n, pressure::NO_ROW);
     for (r, &i) in w.particle_of_row.iter().enumerate() {
@@ -262,6 +303,11 @@ fn predict_implicit<const D: usize>(
             let mut rhs =
                 p.velocity[i] + (s.gravity + inputs.wall_shear(i)) * dt - pressure_force[i];
             morris_couplings(s, pairs, i, |c| match c {
+                // A neighbour stepped explicitly: its uⁿ is given, like a wall's velocity.
+                Coupling::Fluid { j, c } if row_of[j] == pressure::NO_ROW => {
+                    diag += dt * c;
+                    rhs += p.velocity[j] * (dt * c);
+                }
                 Coupling::Fluid { j, c } => {
                     diag += dt * c;
                     entries.push((row_of[j], -dt * c));
@@ -277,8 +323,17 @@ fn predict_implicit<const D: usize>(
             entries.push((r as u32, diag));
             rhs
         });
-    // Walls and dummies keep their prescribed velocity.
+    // Walls and dummies keep their prescribed velocity; the explicit rows take their step.
     u_star.clone_from(&p.velocity);
+    u_star
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(256)
+        .filter(|(i, _)| explicit[*i])
+        .for_each(|(i, u)| *u = explicit_velocity(s, inputs, i, dt));
+    if w.particle_of_row.is_empty() {
+        return Ok(ViscousStats::default());
+    }
     w.components.resize_with(D, ComponentSolve::default);
     w.solvers.resize_with(D, BiCgStab::default);
     let (matrix, rhs) = (&w.matrix, &w.rhs);
@@ -341,5 +396,8 @@ fn predict_implicit<const D: usize>(
             u_star[i][c] = x + w.pressure_force[i][c];
         }
     }
-    Ok(ViscousStats { iterations })
+    Ok(ViscousStats {
+        iterations,
+        rows: w.particle_of_row.len(),
+    })
 }

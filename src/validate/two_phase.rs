@@ -121,6 +121,18 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
         arithmetic.error
     ));
     if !fast {
+        // The solve over the stiff rows only, at a Δt where the weak layer's explicit viscous
+        // number is about 0.2 (`tests/viscous_step.rs` compares its start-up with the whole
+        // solve's at two steps).
+        let stiff_rows = two_layer_couette(&[
+            "time.dt_max=2.5e-4".into(),
+            "viscous.implicit_above=0.4".into(),
+        ])?;
+        r.below(
+            "two-layer Couette L2 error, the weak layer stepped explicitly (viscous.implicit_above = 0.4, Δt = 0.25 ms), L/20",
+            stiff_rows.error,
+            0.03,
+        );
         fig = fig.add(
             "ISPH, arithmetic (eq. 28), L/20",
             arithmetic.points,
