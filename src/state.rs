@@ -126,6 +126,9 @@ pub struct Settings {
     pub eta2_h2: f64,
     /// The pair density of the pressure terms across an interface between phases.
     pub interface_density: crate::physics::interface::InterfaceDensity,
+    /// Time over which a particle's distance to the interface follows its share estimate, s
+    /// (0: at once; `interface::locate`).
+    pub interface_relaxation_time: f64,
     /// Relaxation of the density-invariant PPE source (0: divergence-free only, as the paper).
     pub density_relaxation: f64,
     /// Floor of the time over which that source closes its error, s (0: the step).

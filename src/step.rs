@@ -388,7 +388,7 @@ pub fn step<const D: usize>(
     strain_rate::compute(s, &ws.neighbours.pairs, &mut ws.strain_tensor);
     phases::smooth(s, &ws.neighbours.pairs);
     if s.settings.interface_density == InterfaceDensity::Sharp {
-        interface::locate(s, &ws.neighbours.pairs);
+        interface::locate(s, &ws.neighbours.pairs, dt);
     }
     seconds.kernel_sums = laps.lap();
     // Turbulence (eqs. 12–14): ν_T of step n joins µ̃ and the wall-function shear is set; k and

@@ -283,18 +283,24 @@ fn rheology_and_viscous_settings_that_cannot_work_are_refused_by_key() {
         stderr(&o)
     );
     // Explicit rows above a viscous number of 1 would not be stable; and only the implicit
-    // scheme has rows to choose.
+    // scheme has rows to choose; the interface relaxation needs the sharp interface and a
+    // time ≥ 0.
     for sets in [
         ["viscous.implicit_above=1.5", "viscous.scheme=implicit"],
         ["viscous.implicit_above=0.4", "viscous.scheme=explicit"],
+        [
+            "solver.interface_relaxation_time=2",
+            "solver.interface_density=smoothed",
+        ],
+        [
+            "solver.interface_relaxation_time=-1",
+            "solver.interface_density=sharp",
+        ],
     ] {
         let o = isph(&["check", case, "--set", sets[0], "--set", sets[1]]);
         assert!(!o.status.success());
-        assert!(
-            stderr(&o).contains("viscous.implicit_above"),
-            "{}",
-            stderr(&o)
-        );
+        let key = sets[0].split('=').next().unwrap();
+        assert!(stderr(&o).contains(key), "{}", stderr(&o));
     }
 }
 

@@ -264,6 +264,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         eta2_h2: 0.01,
         ppe_tolerance: case.solver.tolerance,
         interface_density: case.solver.interface_density,
+        interface_relaxation_time: case.solver.interface_relaxation_time,
         density_relaxation: case.solver.density_relaxation,
         density_relaxation_time: case.solver.density_relaxation_time,
         runaway_speed: case.solver.runaway_speed,

@@ -115,6 +115,10 @@ pub struct SolverSettings {
     /// phases: `smoothed` (from the colour-smoothed ρ̃) or `sharp` (`physics::interface`).
     #[serde(default)]
     pub interface_density: crate::physics::interface::InterfaceDensity,
+    /// With `sharp`: the time over which a particle's distance to the interface follows the
+    /// estimate from its share of its own phase, s (0: at once).
+    #[serde(default)]
+    pub interface_relaxation_time: f64,
     /// Relaxation of a density-invariant PPE source, per step (0: off, the paper's
     /// divergence-free projection).
     #[serde(default)]
@@ -147,6 +151,7 @@ impl Default for SolverSettings {
             tolerance: defaults::tolerance(),
             max_iterations: defaults::max_iterations(),
             interface_density: Default::default(),
+            interface_relaxation_time: 0.0,
             density_relaxation: 0.0,
             density_relaxation_time: 0.0,
             runaway_speed: 0.0,

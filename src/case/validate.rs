@@ -3,6 +3,7 @@
 
 use super::geometry;
 use super::schema::{Case, MotionSpec, ProbeSpec, Shape, VelocityField};
+use crate::physics::interface::InterfaceDensity;
 use crate::physics::viscosity::{Operator, Scheme};
 
 pub fn check(c: &Case) -> Vec<String> {
@@ -115,6 +116,16 @@ pub fn check(c: &Case) -> Vec<String> {
         p.push(
             "viscous.operator = stress_divergence with viscous.scheme = implicit: the implicit step uses the Morris operator; choose one of them".into(),
         );
+    }
+    let relaxation = c.solver.interface_relaxation_time;
+    if !(relaxation >= 0.0 && relaxation.is_finite()) {
+        p.push(format!(
+            "solver.interface_relaxation_time = {relaxation}: must be a time ≥ 0 s (0: at once)"
+        ));
+    } else if relaxation > 0.0 && c.solver.interface_density != InterfaceDensity::Sharp {
+        p.push(format!(
+            "solver.interface_relaxation_time = {relaxation} with solver.interface_density = smoothed: it relaxes the sharp densities' interface distances; set solver.interface_density = \"sharp\" or remove it"
+        ));
     }
     let above = c.viscous.implicit_above;
     if !(0.0..=1.0).contains(&above) {

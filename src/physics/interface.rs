@@ -95,7 +95,14 @@ struct WallSide {
 /// `side_density`. A wall takes the phase and density of the fluid beside it, and walls and
 /// dummies count as that fluid in every share, so that a support cut by a wall reads the same
 /// share as a full one (the wall and dummy layers continue the lattice).
-pub fn locate<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
+///
+/// Each particle's distance then follows that estimate over `solver.interface_relaxation_time`:
+/// the interface is a material surface, so a particle's distance to it changes only as the
+/// fluid strains, while the estimate also answers the particle's own jitter. Taken at once,
+/// that answer feeds back: a heavy particle that sinks a little reads a larger distance, its
+/// pairs a heavier path, and less support, and it sinks further (the interface pairs of a
+/// layered tank at rest part at an e-folding time of 0.15 s; docs/validation.md).
+pub fn locate<const D: usize>(s: &mut State<D>, pairs: &PairList<D>, dt: f64) {
     let shares = flat_interface_shares(&s.kernel, s.settings.dx);
     let (p, phases) = (&s.particles, s.materials.len());
     let w0 = s.kernel.w(0.0);
@@ -158,9 +165,26 @@ pub fn locate<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
             (distance(&shares, own / total), side_density)
         })
         .collect();
+    let time = s.settings.interface_relaxation_time;
+    // The first step, or no relaxation: the estimate itself.
+    let follow = if s.step == 0 || time == 0.0 {
+        1.0
+    } else {
+        (dt / time).min(1.0)
+    };
     let p = &mut s.particles;
     for (i, (d, side_density)) in located.into_iter().enumerate() {
-        p.interface_distance[i] = d;
+        let (old, same_phase) = (
+            p.interface_distance[i],
+            walls[i].is_none_or(|side| side.phase == p.phase[i]),
+        );
+        // A particle that enters or leaves the interface's reach, or a wall whose fluid
+        // changed phase, takes the estimate at once.
+        p.interface_distance[i] = if old.is_finite() && d.is_finite() && same_phase {
+            old + follow * (d - old)
+        } else {
+            d
+        };
         p.side_density[i] = side_density;
         if let Some(side) = walls[i] {
             p.phase[i] = side.phase;

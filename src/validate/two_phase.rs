@@ -152,7 +152,8 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
 
     // 2. Heavy layer under water at rest.
     let sets: Vec<String> = if fast {
-        vec!["particles.dx=0.02".into(), "time.end=1".into()]
+        // Past 2 s: without `solver.interface_relaxation_time` the interface pairs part by then.
+        vec!["particles.dx=0.02".into(), "time.end=3".into()]
     } else {
         vec![]
     };
