@@ -40,8 +40,9 @@ pub struct Particles<const D: usize> {
     /// ∇ρ̃ over fluid neighbours (zero inside one phase).
     pub density_gradient: Vec<Vector<D>>,
     /// Distance to the interface with another phase, read from the share of the particle's
-    /// own phase in its kernel support; infinite where the support holds no other phase. Set
-    /// by `interface::locate` with `solver.interface_density = "sharp"` only.
+    /// own phase in its kernel support (and followed over `solver.interface_relaxation_time`);
+    /// infinite where the support holds no other phase. Set by `interface::locate` with
+    /// `solver.interface_density = "sharp"` only.
     pub interface_distance: Vec<f64>,
     /// For a wall, the mean own density of the fluid beside it, which the wall stands for in
     /// the sharp path densities (`interface::locate`, `sharp` only); other particles: their own.

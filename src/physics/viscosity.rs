@@ -158,7 +158,8 @@ fn stress_divergence<const D: usize>(
 /// Scratch of the implicit solve, kept between steps.
 #[derive(Debug, Default)]
 pub struct ImplicitSolve<const D: usize> {
-    /// The particle of each row: the fluid particles only, as the walls' velocities are given.
+    /// The particle of each row: fluid particles only (the walls' velocities are given), and with
+    /// `viscous.implicit_above` only those above it.
     particle_of_row: Vec<u32>,
     /// The row of each particle (`pressure::NO_ROW` for walls, dummies and explicit rows).
     row_of: Vec<u32>,
