@@ -203,3 +203,32 @@ fn only_the_stiff_rows_are_solved_for_and_the_flow_converges_to_that_of_the_whol
         "largest difference / wall speed at Δt and Δt/2: {differences:?}"
     );
 }
+
+#[test]
+fn a_slumping_stiff_bingham_column_steps_at_the_cfl_limit_when_implicit() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/bingham_slump.toml");
+    let slump = |scheme: &str| {
+        let c = case::load(&path, &[format!("viscous.scheme={scheme}")]).expect("case loads");
+        Simulation::from_case(&c).expect("case builds")
+    };
+    let explicit = slump("explicit")
+        .step(f64::INFINITY)
+        .expect("explicit step");
+    assert_eq!(explicit.limit, Limit::Viscous);
+    // While it slumps (0.08–0.3 s) the column moves fast enough for the CFL limit to set Δt.
+    let mut implicit = slump("implicit");
+    let (mut cfl, mut steps) = (0, 0);
+    while implicit.state.time < 0.3 {
+        let s = implicit.step(f64::INFINITY).expect("implicit step");
+        assert_ne!(s.limit, Limit::Viscous);
+        if implicit.state.time > 0.08 {
+            steps += 1;
+            cfl += usize::from(s.limit == Limit::Cfl);
+            assert!(s.dt > 100.0 * explicit.dt, "Δt {:.2e} s", s.dt);
+        }
+    }
+    assert!(
+        cfl == steps && steps > 20,
+        "{cfl} of {steps} steps CFL-limited"
+    );
+}

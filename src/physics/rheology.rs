@@ -48,6 +48,16 @@ pub struct ViscosityLaw {
 }
 
 impl Rheology {
+    /// τ_y in Pa (0 for the models without one).
+    pub fn yield_stress(&self) -> f64 {
+        match *self {
+            Rheology::Newtonian { .. } | Rheology::PowerLaw { .. } => 0.0,
+            Rheology::Bingham { yield_stress, .. }
+            | Rheology::HerschelBulkley { yield_stress, .. }
+            | Rheology::Papanastasiou { yield_stress, .. } => yield_stress,
+        }
+    }
+
     /// The viscosity before the cap. |D| = 0 is allowed (a fluid at rest).
     pub fn viscosity(&self, strain_rate: f64) -> f64 {
         let d = strain_rate.abs();

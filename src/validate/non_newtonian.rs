@@ -19,8 +19,6 @@ const FINE_SAMPLES: usize = 400;
 struct Model {
     label: &'static str,
     sets: &'static [&'static str],
-    /// Ideal (unregularised) plug half-width y0 = τ_y/G, in units of H; None without a yield.
-    plug: Option<f64>,
 }
 
 const MODELS: [Model; 4] = [
@@ -31,7 +29,6 @@ const MODELS: [Model; 4] = [
             "materials.fluid.exponent=0.5",
             "materials.fluid.viscosity_max=100",
         ],
-        plug: None,
     },
     Model {
         label: "power law n = 1.5",
@@ -39,12 +36,10 @@ const MODELS: [Model; 4] = [
             "materials.fluid.rheology=power_law",
             "materials.fluid.exponent=1.5",
         ],
-        plug: None,
     },
     Model {
         label: "Bingham tau_y = 0.2 GH",
         sets: &[],
-        plug: Some(0.2),
     },
     Model {
         label: "Herschel-Bulkley n = 0.5, tau_y = 0.2 GH",
@@ -52,7 +47,6 @@ const MODELS: [Model; 4] = [
             "materials.fluid.rheology=herschel_bulkley",
             "materials.fluid.exponent=0.5",
         ],
-        plug: Some(0.2),
     },
 ];
 
@@ -154,10 +148,12 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
             let (o, law, g, dx) = run_one(&sets, end)?;
             let tag = format!("{}, {scheme}, dx = 2H/{:.0}", m.label, 2.0 * H / dx);
             r.below(format!("profile L2 error: {tag}"), o.error, 0.03);
-            if let Some(y0) = m.plug {
+            // The ideal (unregularised) plug half-width y0 = τ_y/G, from the case's own law.
+            let y0 = law.rheology.yield_stress() / g;
+            if y0 > 0.0 {
                 r.below(
                     format!("|plug width − 2 y0| / dx: {tag}"),
-                    (o.plug_width - 2.0 * y0 * H).abs() / dx,
+                    (o.plug_width - 2.0 * y0).abs() / dx,
                     1.5,
                 );
             }
