@@ -4,6 +4,7 @@
 //! from the dry one to the wet one at t0, overriding the wall's own condition.
 
 use isph::case;
+use isph::output::vtu_read;
 use isph::particles::Kind;
 use isph::physics::rheology::Rheology;
 use isph::physics::{saturation, walls};
@@ -144,4 +145,52 @@ fn with_conserve_momentum_a_particle_keeps_rho_u_as_it_saturates() {
             assert!((p.density[i] * p.velocity[i][0] - rho0 * 2.0).abs() < 1e-9);
         }
     }
+}
+
+#[test]
+fn the_frames_carry_each_particles_saturation_on_eq_25() {
+    // A run through the CLI: its frames hold `saturation` beside `saturation_time`.
+    let dir = std::env::temp_dir().join(format!("isph-saturation-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("falling_slide.toml");
+    std::fs::write(&case, CASE).unwrap();
+    let out = dir.join("run");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_isph"))
+        .args(["run", case.to_str().unwrap(), "--quiet", "--out"])
+        .arg(&out)
+        .args(["--set", "time.end=0.26", "--set", "output.interval=0.05"])
+        .status()
+        .expect("isph runs");
+    assert!(status.success());
+    let frames = isph::output::read_pvd(&out.join("particles.pvd")).expect("collection");
+    let (time, file) = frames.last().expect("frames").clone();
+    // Frames are written at the first step past their time.
+    assert!((0.25..0.26).contains(&time), "last frame at {time} s");
+    let xml = std::fs::read_to_string(out.join(file)).unwrap();
+    let array = |name: &str| {
+        let payload = vtu_read::array_payload(&xml, &format!("Name=\"{name}\"")).unwrap();
+        vtu_read::f64s(&payload)
+    };
+    let kinds = vtu_read::i32s(&vtu_read::array_payload(&xml, "Name=\"kind\"").unwrap());
+    let (fraction, t0) = (array("saturation"), array("saturation_time"));
+    let period = 0.1;
+    let (mut partly, mut fluid) = (0, 0);
+    for i in (0..kinds.len()).filter(|&i| kinds[i] == Kind::Fluid as i32) {
+        let expected = ((time - t0[i]) / period).clamp(0.0, 1.0);
+        let expected = if t0[i].is_finite() { expected } else { 0.0 };
+        assert!(
+            (fraction[i] - expected).abs() < 1e-12,
+            "{} against {expected}",
+            fraction[i]
+        );
+        partly += usize::from(expected > 0.0 && expected < 1.0);
+        fluid += 1;
+    }
+    // The block is crossing the level at 0.25 s: some of it is partly saturated.
+    assert!(
+        partly > 0 && fluid > 0,
+        "{partly} of {fluid} partly saturated"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
