@@ -58,6 +58,11 @@ enum Command {
         /// The coarse, quick version that `cargo test` also runs.
         #[arg(long)]
         fast: bool,
+        /// non_newtonian_channel only: run the case with these overrides (repeatable, e.g.
+        /// --set materials.fluid.yield_stress=0.3) instead of its four standard models, against
+        /// the solution computed from them.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
     },
     /// Run a grid of variants of a case (in parallel) and table their key measurements.
     Sweep {
@@ -236,7 +241,12 @@ fn real_main() -> Result<()> {
                 estimate.steps, estimate.velocity_scale, estimate.particle_steps
             );
         }
-        Command::Validate { name, out, fast } => {
+        Command::Validate {
+            name,
+            out,
+            fast,
+            sets,
+        } => {
             let out = out.unwrap_or_else(|| PathBuf::from("validation/results").join(&name));
             let names: Vec<&str> = if name == "all" {
                 isph::validate::NAMES.to_vec()
@@ -250,7 +260,7 @@ fn real_main() -> Result<()> {
                 } else {
                     out.clone()
                 };
-                let report = isph::validate::run(n, &dir, fast)?;
+                let report = isph::validate::run(n, &dir, fast, &sets)?;
                 println!("{}", report.render());
                 if !report.passed() {
                     failed.push(n.to_string());

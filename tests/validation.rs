@@ -9,7 +9,7 @@ fn out(name: &str) -> PathBuf {
 }
 
 fn check(name: &str) -> validate::Report {
-    let report = validate::run(name, &out(name), true).expect("validation runs");
+    let report = validate::run(name, &out(name), true, &[]).expect("validation runs");
     println!("{}", report.render());
     report
 }

@@ -123,8 +123,14 @@ impl Report {
     }
 }
 
-/// Runs one validation, writing its data and plots into `out`.
-pub fn run(name: &str, out: &Path, fast: bool) -> Result<Report> {
+/// Runs one validation, writing its data and plots into `out`. `sets` (case overrides) are
+/// taken by `non_newtonian_channel` only, which then runs its case with them.
+pub fn run(name: &str, out: &Path, fast: bool, sets: &[String]) -> Result<Report> {
+    if !sets.is_empty() && name != "non_newtonian_channel" {
+        anyhow::bail!(
+            "--set: the {name} validation takes no case overrides; only non_newtonian_channel does (it runs its case with them against the solution computed from them)"
+        );
+    }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let report = match name {
         "operators" => operators::run(fast),
@@ -133,7 +139,7 @@ pub fn run(name: &str, out: &Path, fast: bool) -> Result<Report> {
         "couette" => channel::run(channel::Flow::Couette, out, fast),
         "taylor_green" => taylor_green::run(out, fast),
         "dam_break" => dam_break::run(out, fast),
-        "non_newtonian_channel" => non_newtonian::run(out, fast),
+        "non_newtonian_channel" => non_newtonian::run(out, fast, sets),
         "two_phase" => two_phase::run(out, fast),
         "bingham" => bingham::run(out, fast),
         "piston" => moving_walls::piston(out, fast),

@@ -17,41 +17,55 @@ const H: f64 = 0.01;
 const FINE_SAMPLES: usize = 400;
 
 struct Model {
-    label: &'static str,
-    sets: &'static [&'static str],
+    label: String,
+    sets: Vec<String>,
+    /// Stiff enough that its explicit runs take minutes (run in the full validation only).
+    stiff: bool,
 }
 
-const MODELS: [Model; 4] = [
-    Model {
-        label: "power law n = 0.5",
-        sets: &[
-            "materials.fluid.rheology=power_law",
-            "materials.fluid.exponent=0.5",
-            "materials.fluid.viscosity_max=100",
-        ],
-    },
-    Model {
-        label: "power law n = 1.5",
-        sets: &[
-            "materials.fluid.rheology=power_law",
-            "materials.fluid.exponent=1.5",
-        ],
-    },
-    Model {
-        label: "Bingham tau_y = 0.2 GH",
-        sets: &[],
-    },
-    Model {
-        label: "Herschel-Bulkley n = 0.5, tau_y = 0.2 GH",
-        sets: &[
-            "materials.fluid.rheology=herschel_bulkley",
-            "materials.fluid.exponent=0.5",
-        ],
-    },
-];
-
-fn model_sets(m: &Model) -> Vec<String> {
-    m.sets.iter().map(|s| s.to_string()).collect()
+/// The four standard models of the issue (method-notes §3.3), or the case with the user's
+/// overrides.
+fn models(user: &[String]) -> Vec<Model> {
+    let model = |label: &str, sets: &[&str], stiff: bool| Model {
+        label: label.to_string(),
+        sets: sets.iter().map(|s| s.to_string()).collect(),
+        stiff,
+    };
+    if !user.is_empty() {
+        return vec![Model {
+            label: format!("the case with {}", user.join(", ")),
+            sets: user.to_vec(),
+            stiff: true,
+        }];
+    }
+    vec![
+        model(
+            "power law n = 0.5",
+            &[
+                "materials.fluid.rheology=power_law",
+                "materials.fluid.exponent=0.5",
+                "materials.fluid.viscosity_max=100",
+            ],
+            true,
+        ),
+        model(
+            "power law n = 1.5",
+            &[
+                "materials.fluid.rheology=power_law",
+                "materials.fluid.exponent=1.5",
+            ],
+            false,
+        ),
+        model("Bingham tau_y = 0.2 GH", &[], true),
+        model(
+            "Herschel-Bulkley n = 0.5, tau_y = 0.2 GH",
+            &[
+                "materials.fluid.rheology=herschel_bulkley",
+                "materials.fluid.exponent=0.5",
+            ],
+            true,
+        ),
+    ]
 }
 
 struct Outcome {
@@ -118,7 +132,7 @@ fn run_one(sets: &[String], until: f64) -> Result<(Outcome, ViscosityLaw, f64, f
     Ok((outcome, law, g, dx))
 }
 
-pub fn run(out: &Path, fast: bool) -> Result<Report> {
+pub fn run(out: &Path, fast: bool, user_sets: &[String]) -> Result<Report> {
     let mut r = Report::new("non_newtonian_channel", fast);
     // Every model implicitly at 2H/20. Explicitly, the model that is not stiff, and in the full
     // run the stiff ones too: their Δt is bounded by the capped or plateau viscosity (3e4 to
@@ -128,16 +142,19 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let until = 1.0;
     let mut timing = Vec::new();
     let mut fig = Figure::new("non-Newtonian channel: steady u(y)", "u_x (m/s)", "y (m)");
-    for m in MODELS.iter() {
+    let models = models(user_sets);
+    for m in &models {
         for scheme in ["implicit", "explicit"] {
-            let stiff = m.label != "power law n = 1.5";
+            let stiff = m.stiff;
             if scheme == "explicit" && stiff && fast {
                 continue;
             }
-            let dx = 1e-3;
-            let mut sets = model_sets(m);
-            sets.push(format!("viscous.scheme={scheme}"));
-            sets.push(format!("particles.dx={dx}"));
+            // The model's settings last, so that the user's may change the spacing too.
+            let mut sets = vec![
+                format!("viscous.scheme={scheme}"),
+                "particles.dx=1e-3".to_string(),
+            ];
+            sets.extend_from_slice(&m.sets);
             // An explicit stiff run takes about 2e5 steps per 0.5 s; the implicit runs show the
             // profile steady to 0.1 % by then, so the explicit ones stop there.
             let end = if scheme == "explicit" && stiff {
@@ -152,7 +169,11 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
             let y0 = law.rheology.yield_stress() / g;
             if y0 > 0.0 {
                 r.below(
-                    format!("|plug width − 2 y0| / dx: {tag}"),
+                    format!(
+                        "|plug width − 2 y0| / dx ({:.1} against {:.1} mm): {tag}",
+                        1e3 * o.plug_width,
+                        2e3 * y0
+                    ),
                     (o.plug_width - 2.0 * y0).abs() / dx,
                     1.5,
                 );
@@ -176,20 +197,22 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
             }
         }
     }
-    // The stress-divergence operator of eq. 15, for comparison, on the model it can run
-    // explicitly at an affordable step.
-    let mut sets = model_sets(&MODELS[1]);
-    sets.extend([
-        "viscous.scheme=explicit".to_string(),
-        "viscous.operator=stress_divergence".to_string(),
-        "particles.dx=1e-3".to_string(),
-    ]);
-    let (o, _, _, _) = run_one(&sets, until)?;
-    r.below(
-        "profile L2 error: power law n = 1.5, stress divergence (eq. 15), explicit, dx = 2H/20",
-        o.error,
-        0.03,
-    );
+    // The stress-divergence operator of eq. 15, for comparison, on the standard model it can
+    // run explicitly at an affordable step.
+    if user_sets.is_empty() {
+        let mut sets = models[1].sets.clone();
+        sets.extend([
+            "viscous.scheme=explicit".to_string(),
+            "viscous.operator=stress_divergence".to_string(),
+            "particles.dx=1e-3".to_string(),
+        ]);
+        let (o, _, _, _) = run_one(&sets, until)?;
+        r.below(
+            "profile L2 error: power law n = 1.5, stress divergence (eq. 15), explicit, dx = 2H/20",
+            o.error,
+            0.03,
+        );
+    }
     r.notes.extend(timing);
     if !fast {
         let png = "non_newtonian_profiles.png".to_string();
