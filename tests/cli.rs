@@ -305,6 +305,32 @@ fn rheology_and_viscous_settings_that_cannot_work_are_refused_by_key() {
 }
 
 #[test]
+fn the_channel_validation_runs_other_parameters_and_the_others_refuse_overrides() {
+    let out = temp("channel-yield");
+    let o = isph(&[
+        "validate",
+        "non_newtonian_channel",
+        "--fast",
+        "--set",
+        "materials.fluid.yield_stress=0.1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    // One model, the case with the override, against the plug its own yield stress makes.
+    assert!(
+        report.contains("the case with materials.fluid.yield_stress=0.1"),
+        "{report}"
+    );
+    assert!(report.contains("against 2.0 mm"), "{report}");
+    let _ = std::fs::remove_dir_all(&out);
+    let o = isph(&["validate", "hydrostatic", "--set", "time.end=1"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--set"), "{}", stderr(&o));
+}
+
+#[test]
 fn report_and_sweep_refuse_what_they_cannot_do() {
     // A run folder without a landslide impact probe has no report.
     let out = temp("no-impact");
