@@ -1,6 +1,7 @@
 //! Case files: reading (with `--set` overrides), checking, and building the initial state.
 
 pub mod build;
+pub mod defaults;
 pub mod geometry;
 pub mod materials;
 pub mod overrides;
