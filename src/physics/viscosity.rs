@@ -402,3 +402,56 @@ fn predict_implicit<const D: usize>(
         rows: w.particle_of_row.len(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulation::Simulation;
+
+    const STILL_WATER: &str = r#"
+name = "still_box"
+[particles]
+dx = 0.01
+[time]
+end = 1.0
+[physics]
+gravity = [0.0, 0.0]
+[domain]
+min = [-0.1, -0.1]
+max = [0.3, 0.3]
+[materials.water]
+density = 1000.0
+viscosity = 1.0e-3
+[[fluid]]
+material = "water"
+shape = "rectangle"
+min = [0.0, 0.0]
+max = [0.2, 0.2]
+[[wall]]
+name = "box"
+points = [[0.0, 0.2], [0.0, 0.0], [0.2, 0.0], [0.2, 0.2]]
+fluid_side = "left"
+"#;
+
+    /// `viscous.implicit_above = 0.4` is documented as the explicit scheme's own limit: at
+    /// Δt = 0.125 h²/ν an interior lattice particle's explicit viscous number is about 0.4.
+    #[test]
+    fn the_explicit_time_step_limit_is_a_viscous_number_of_about_0_4_on_the_lattice() {
+        let case = crate::case::parse(STILL_WATER, "still_box", &[]).expect("case parses");
+        let mut sim = Simulation::from_case(&case).expect("case builds");
+        sim.step(f64::INFINITY).expect("step");
+        let (s, pairs) = (&sim.state, &sim.ws.neighbours.pairs);
+        let p = &s.particles;
+        let centre = (0..p.len())
+            .filter(|&i| p.kind[i] == Kind::Fluid)
+            .min_by(|&a, &b| {
+                let d = |i: usize| (p.position[i][0] - 0.1).hypot(p.position[i][1] - 0.1);
+                d(a).total_cmp(&d(b))
+            })
+            .expect("a fluid particle");
+        let nu = p.viscosity[centre] / p.smoothed_density[centre];
+        let dt = 0.125 * s.h() * s.h() / nu;
+        let number = explicit_viscous_number(s, pairs, centre, dt);
+        assert!((number - 0.40).abs() < 0.02, "{number}");
+    }
+}

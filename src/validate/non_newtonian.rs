@@ -149,12 +149,11 @@ pub fn run(out: &Path, fast: bool, user_sets: &[String]) -> Result<Report> {
             if scheme == "explicit" && stiff && fast {
                 continue;
             }
-            // The model's settings last, so that the user's may change the spacing too.
-            let mut sets = vec![
-                format!("viscous.scheme={scheme}"),
-                "particles.dx=1e-3".to_string(),
-            ];
+            // The model's (or the user's) settings after the spacing, so that they may change
+            // it; the scheme last, as the loop runs both.
+            let mut sets = vec!["particles.dx=1e-3".to_string()];
             sets.extend_from_slice(&m.sets);
+            sets.push(format!("viscous.scheme={scheme}"));
             // An explicit stiff run takes about 2e5 steps per 0.5 s; the implicit runs show the
             // profile steady to 0.1 % by then, so the explicit ones stop there.
             let end = if scheme == "explicit" && stiff {
