@@ -167,6 +167,8 @@ pub struct Settings {
     /// Rows of the implicit solve at or below this explicit viscous number Δt Σ_j c_ij are
     /// stepped explicitly instead (0: all rows implicit).
     pub viscous_implicit_above: f64,
+    /// Where |D| is fitted at the edge of a yield plateau (`physics::strain_rate`).
+    pub yield_surface: crate::physics::strain_rate::YieldSurface,
     /// k-ε model constants; `None` when no material is turbulent.
     pub turbulence: Option<crate::physics::turbulence::KEpsilon>,
 }

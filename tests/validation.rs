@@ -51,6 +51,29 @@ fn non_newtonian_channel_profiles_and_plugs_match_the_steady_solution() {
     assert!(check("non_newtonian_channel").passed());
 }
 
+/// Other yield stresses than the 0.2 G H, at both spacings: the case fits |D| at the
+/// plug's edge on its unyielded side (`viscous.yield_surface`); the paper's central fit leaves
+/// the plug 3 dx too narrow (docs/validation.md).
+#[test]
+fn plugs_of_other_yield_stresses_are_as_wide_as_the_yield_stress_makes_them() {
+    let run = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let report = validate::run("non_newtonian_channel", &out("plug"), true, &sets)
+            .expect("validation runs");
+        println!("{}", report.render());
+        report.passed()
+    };
+    assert!(run(&["materials.fluid.yield_stress=0.3"]));
+    assert!(run(&[
+        "materials.fluid.yield_stress=0.4",
+        "particles.dx=5e-4"
+    ]));
+    assert!(!run(&[
+        "materials.fluid.yield_stress=0.3",
+        "viscous.yield_surface=central"
+    ]));
+}
+
 #[test]
 fn two_layer_couette_matches_the_piecewise_profile_and_a_layered_tank_stays_at_rest() {
     // The fast tank (dx = 0.02 m, 1 s); at dx = 0.01 m a slowly growing mode sets in after

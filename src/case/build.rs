@@ -286,6 +286,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         viscous_max_iterations: case.viscous.max_iterations,
         viscous_preconditioner: case.viscous.preconditioner,
         viscous_implicit_above: case.viscous.implicit_above,
+        yield_surface: case.viscous.yield_surface,
         turbulence: turbulent.then_some(case.turbulence),
     };
     let state = State {

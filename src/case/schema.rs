@@ -2,6 +2,7 @@
 //! Unknown keys are errors everywhere (`deny_unknown_fields`).
 
 use crate::physics::phases::ViscosityBlend;
+use crate::physics::strain_rate::YieldSurface;
 use crate::physics::viscosity::{Operator, Scheme};
 use crate::state::WallCondition;
 use serde::{Deserialize, Serialize};
@@ -187,6 +188,9 @@ pub struct ViscousSettings {
     /// by the implicit scheme (0: every row implicit).
     #[serde(default)]
     pub implicit_above: f64,
+    /// Where |D| is fitted at a yield plateau's edge: over the whole support or its unyielded half.
+    #[serde(default)]
+    pub yield_surface: YieldSurface,
 }
 
 impl Default for ViscousSettings {
@@ -199,6 +203,7 @@ impl Default for ViscousSettings {
             tolerance: defaults::viscous_tolerance(),
             max_iterations: defaults::max_iterations(),
             implicit_above: 0.0,
+            yield_surface: Default::default(),
         }
     }
 }

@@ -58,6 +58,26 @@ impl Rheology {
         }
     }
 
+    /// The largest |D| at which a bilinear model is still on its plateau α µ (unyielded):
+    /// τ_y/(α µ_B) for Bingham, τ_y/(α K) for Herschel–Bulkley. `None` for the models that have
+    /// no plateau, or no yield stress.
+    pub fn unyielded_rate(&self) -> Option<f64> {
+        match *self {
+            Rheology::Bingham {
+                viscosity: k,
+                yield_stress,
+                alpha,
+            }
+            | Rheology::HerschelBulkley {
+                consistency: k,
+                yield_stress,
+                alpha,
+                ..
+            } if yield_stress > 0.0 => Some(yield_stress / (alpha * k)),
+            _ => None,
+        }
+    }
+
     /// The viscosity before the cap. |D| = 0 is allowed (a fluid at rest).
     pub fn viscosity(&self, strain_rate: f64) -> f64 {
         let d = strain_rate.abs();
@@ -254,6 +274,41 @@ mod tests {
         // Above the switch the stress is τ_y + µ_B|D|.
         let d = 7.0;
         assert!(close(b.viscosity(d) * d, 10.0 + 0.5 * d));
+    }
+
+    #[test]
+    fn the_unyielded_rate_is_the_end_of_the_plateau() {
+        let b = Rheology::Bingham {
+            viscosity: 2.0,
+            yield_stress: 10.0,
+            alpha: 100.0,
+        };
+        let rate = b.unyielded_rate().expect("Bingham has a plateau");
+        assert!(close(rate, 0.05));
+        assert_eq!(b.viscosity(rate), 200.0);
+        assert!(b.viscosity(1.0001 * rate) < 200.0);
+        let hb = Rheology::HerschelBulkley {
+            consistency: 3.0,
+            exponent: 0.5,
+            yield_stress: 6.0,
+            alpha: 100.0,
+        };
+        let rate = hb.unyielded_rate().expect("Herschel–Bulkley has a plateau");
+        assert_eq!(hb.viscosity(rate), 300.0);
+        assert!(hb.viscosity(1.0001 * rate) < 300.0);
+        let no_yield = Rheology::Bingham {
+            viscosity: 2.0,
+            yield_stress: 0.0,
+            alpha: 100.0,
+        };
+        assert_eq!(no_yield.unyielded_rate(), None);
+        let papanastasiou = Rheology::Papanastasiou {
+            consistency: 1.0,
+            exponent: 1.0,
+            yield_stress: 1.0,
+            growth: 100.0,
+        };
+        assert_eq!(papanastasiou.unyielded_rate(), None);
     }
 
     #[test]

@@ -4,11 +4,19 @@
 //! and M_i = Σ_j V_j W_ij r_ij ⊗ r_ij / r_ij², which is exact for linear velocity fields at any
 //! particle arrangement (on a regular lattice M = I/d and it is the plain average of eq. 19).
 //! Then D = G + Gᵀ and |D| = √(½ D:D).
+//!
+//! At a yield surface the fit straddles the plug and the sheared fluid beside it, and lends the
+//! plug's edge rows the shear of their neighbours: their bilinear viscosity leaves its plateau,
+//! they shear, and the plug comes out about 3 dx too narrow (docs/validation.md). With
+//! `viscous.yield_surface = "one_sided"` a particle whose law has a plateau is fitted also on
+//! each half of its support, split across the direction in which u varies most; where one half
+//! is unyielded (|D| at most the law's plateau rate) that half's fit is taken, as the side the
+//! smoothing did not smear. Elsewhere the central fit stands.
 
 use crate::neighbours::PairList;
 use crate::particles::Kind;
 use crate::physics::free_surface::fills;
-use crate::physics::walls;
+use crate::physics::{saturation, walls};
 use crate::state::{State, WallCondition};
 use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
@@ -31,9 +39,78 @@ pub fn symmetric_part<const D: usize>(g: &Matrix<D>) -> Matrix<D> {
     }))
 }
 
+/// Where the strain rate is fitted at a particle whose rheology has a yield plateau.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum YieldSurface {
+    /// Over the whole support (eq. 19), everywhere.
+    #[default]
+    Central,
+    /// Over the unyielded half of the support where there is one (module notes).
+    OneSided,
+}
+
 /// The least-squares velocity gradient of eq. 19 at fluid particle i, with walls seen through
 /// their boundary condition.
-pub fn velocity_gradient<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: usize) -> Matrix<D> {
+fn velocity_gradient<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: usize) -> Matrix<D> {
+    fit(s, pairs, i, None).unwrap_or_else(Matrix::zero)
+}
+
+/// The gradient of `velocity_gradient`, or the fit of an unyielded half of the support when
+/// `unyielded_rate` is given and one half's |D| is at most it.
+fn gradient_at_yield_surface<const D: usize>(
+    s: &State<D>,
+    pairs: &PairList<D>,
+    i: usize,
+    unyielded_rate: Option<f64>,
+) -> Matrix<D> {
+    let central = velocity_gradient(s, pairs, i);
+    let Some(rate) = unyielded_rate else {
+        return central;
+    };
+    let Some(direction) = steepest_direction(&central) else {
+        return central;
+    };
+    let mut best = (invariant(&symmetric_part(&central)), central);
+    for side in [direction, -direction] {
+        // A half with too few pairs to fit (a free surface) is no evidence of a plug.
+        if let Some(g) = fit(s, pairs, i, Some(side)) {
+            let half_rate = invariant(&symmetric_part(&g));
+            if half_rate <= rate && half_rate < best.0 {
+                best = (half_rate, g);
+            }
+        }
+    }
+    best.1
+}
+
+/// The unit vector n along which u changes fastest, |G n| largest: the leading eigenvector of
+/// GᵀG, by power iteration from its largest column. `None` for a uniform flow.
+fn steepest_direction<const D: usize>(g: &Matrix<D>) -> Option<Vector<D>> {
+    let gtg: Matrix<D> = Matrix(std::array::from_fn(|r| {
+        std::array::from_fn(|c| (0..D).map(|q| g.0[q][r] * g.0[q][c]).sum())
+    }));
+    let start = (0..D).max_by(|&a, &b| gtg.0[a][a].total_cmp(&gtg.0[b][b]))?;
+    let mut n = Vector(std::array::from_fn(|r| gtg.0[r][start]));
+    for _ in 0..16 {
+        let length = n.norm();
+        if !length.is_finite() || length <= 0.0 {
+            return None;
+        }
+        n = gtg.mul_vec(&(n * (1.0 / length)));
+    }
+    let length = n.norm();
+    (length > 0.0).then(|| n * (1.0 / length))
+}
+
+/// The least-squares fit G_i = A_i M_i⁻¹ over the support, or over its half on the side of
+/// `half` (the neighbours j with (r_j − r_i)·n ≥ 0); `None` where M_i is near singular.
+fn fit<const D: usize>(
+    s: &State<D>,
+    pairs: &PairList<D>,
+    i: usize,
+    half: Option<Vector<D>>,
+) -> Option<Matrix<D>> {
     let p = &s.particles;
     let (mut a, mut m) = (Matrix::<D>::zero(), Matrix::<D>::zero());
     let ui = p.velocity[i];
@@ -42,12 +119,16 @@ pub fn velocity_gradient<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: u
         if !fills(p, j) {
             continue;
         }
+        let r: Vector<D> = pairs.rij[k];
+        // r_ij = r_i − r_j; the neighbours level with i belong to both halves.
+        if half.is_some_and(|n| r.dot(&n) > 1e-9 * r.norm()) {
+            continue;
+        }
         let condition = (p.kind[j] != Kind::Fluid).then(|| walls::condition_for(s, i, j));
         // The log-law profile is not linear down to the wall: fit the fluid alone.
         if condition == Some(WallCondition::LogLaw) {
             continue;
         }
-        let r: Vector<D> = pairs.rij[k];
         let weight = p.volume[j] * pairs.w[k] / r.norm_squared();
         let du = if condition == Some(WallCondition::NoSlip) {
             // The velocity continued through the wall (Morris et al. 1997), as the viscous term
@@ -59,15 +140,15 @@ pub fn velocity_gradient<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: u
         a = a.add(&du.outer(&r).scale(weight));
         m = m.add(&r.outer(&r).scale(weight));
     }
-    // An isolated particle has no usable pairs: it is not sheared.
+    // An isolated particle has no usable pairs.
     let trace: f64 = (0..D).map(|c| m.0[c][c]).sum::<f64>() / D as f64;
     if trace <= 0.0 || m.determinant() < 1e-3 * trace.powi(D as i32) {
-        return Matrix::zero();
+        return None;
     }
-    let inverse = m.inverse().unwrap_or_else(Matrix::zero);
-    Matrix(std::array::from_fn(|r| {
+    let inverse = m.inverse()?;
+    Some(Matrix(std::array::from_fn(|r| {
         std::array::from_fn(|c| (0..D).map(|q| a.0[r][q] * inverse.0[q][c]).sum())
-    }))
+    })))
 }
 
 /// Writes D (eq. 18) into `tensor`, and |D| and the vorticity |Ω| = √(½ W:W) with
@@ -79,6 +160,7 @@ pub fn compute<const D: usize>(s: &mut State<D>, pairs: &PairList<D>, tensor: &m
     let mut vorticity = std::mem::take(&mut s.particles.vorticity);
     vorticity.resize(n, 0.0);
     let state = &*s;
+    let one_sided = state.settings.yield_surface == YieldSurface::OneSided;
     tensor
         .par_iter_mut()
         .zip(vorticity.par_iter_mut())
@@ -86,7 +168,14 @@ pub fn compute<const D: usize>(s: &mut State<D>, pairs: &PairList<D>, tensor: &m
         .with_min_len(256)
         .for_each(|(i, (d, w))| {
             (*d, *w) = if state.particles.kind[i] == Kind::Fluid {
-                let g = velocity_gradient(state, pairs, i);
+                let unyielded_rate = one_sided
+                    .then(|| {
+                        let material = &state.materials[state.particles.phase[i] as usize];
+                        let fraction = saturation::fraction_of(state, i);
+                        material.law_at(fraction).rheology.unyielded_rate()
+                    })
+                    .flatten();
+                let g = gradient_at_yield_surface(state, pairs, i, unyielded_rate);
                 let spin: Matrix<D> = Matrix(std::array::from_fn(|r| {
                     std::array::from_fn(|c| g.0[r][c] - g.0[c][r])
                 }));
