@@ -176,6 +176,15 @@ pub fn run(out: &Path, fast: bool, user_sets: &[String]) -> Result<Report> {
                     (o.plug_width - 2.0 * y0).abs() / dx,
                     1.5,
                 );
+                // The plateau's own creep at the plug's edge against the plug's 1 % threshold:
+                // near 1 the measured width turns on a small error in a tiny rate.
+                if let Some(creep) = law.rheology.unyielded_rate() {
+                    let threshold = 0.01 * analytic::shear_rate_for_stress(&law, g * H);
+                    r.notes.push(format!(
+                        "{tag}: the plateau creeps at {:.0} % of the plug threshold at the plug's edge",
+                        100.0 * creep / threshold
+                    ));
+                }
             }
             timing.push(format!(
                 "{tag}: {} steps, mean dt {:.3e} s, {:.1} s wall",
