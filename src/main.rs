@@ -52,7 +52,9 @@ enum Command {
         /// non_newtonian_channel, two_phase, bingham, piston, free_slip_slope,
         /// turbulent_channel, laminar_limit, all.
         name: String,
-        /// Output folder (default: validation/results/<name>).
+        /// Output folder (default: validation/results/<name> for the full version as it is, where
+        /// the recorded results live; runs/validate/<name> with --fast or --set, so that neither
+        /// overwrites them).
         #[arg(long)]
         out: Option<PathBuf>,
         /// The coarse, quick version that `cargo test` also runs.
@@ -247,7 +249,14 @@ fn real_main() -> Result<()> {
             fast,
             sets,
         } => {
-            let out = out.unwrap_or_else(|| PathBuf::from("validation/results").join(&name));
+            let out = out.unwrap_or_else(|| {
+                let root = if fast || !sets.is_empty() {
+                    "runs/validate"
+                } else {
+                    "validation/results"
+                };
+                PathBuf::from(root).join(&name)
+            });
             let names: Vec<&str> = if name == "all" {
                 isph::validate::NAMES.to_vec()
             } else {

@@ -331,6 +331,19 @@ fn the_channel_validation_runs_other_parameters_and_the_others_refuse_overrides(
 }
 
 #[test]
+fn a_fast_validation_leaves_the_recorded_results_alone() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let recorded = root.join("validation/results/operators/report.md");
+    let before = std::fs::read_to_string(&recorded).unwrap();
+    let fast = root.join("runs/validate/operators/report.md");
+    let _ = std::fs::remove_file(&fast);
+    let o = isph(&["validate", "operators", "--fast"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(fast.exists(), "the fast report goes to runs/validate/");
+    assert_eq!(std::fs::read_to_string(&recorded).unwrap(), before);
+}
+
+#[test]
 fn report_and_sweep_refuse_what_they_cannot_do() {
     // A run folder without a landslide impact probe has no report.
     let out = temp("no-impact");
