@@ -203,4 +203,16 @@ mod tests {
         let e = Matrix([[0.5, 0.0], [0.0, -0.5]]);
         assert!((invariant(&symmetric_part(&e)) - 1.0).abs() < 1e-14);
     }
+
+    #[test]
+    fn the_steepest_direction_is_across_the_shear() {
+        // u = (γ y, 0) changes along y only.
+        let n = steepest_direction(&Matrix([[0.0, 3.0], [0.0, 0.0]])).expect("sheared");
+        assert!((n.0[1].abs() - 1.0).abs() < 1e-12 && n.0[0].abs() < 1e-12);
+        // u = (0, γ (x + y)) changes fastest along (1, 1)/√2.
+        let n = steepest_direction(&Matrix([[0.0, 0.0], [2.0, 2.0]])).expect("sheared");
+        assert!((n.0[0].abs() - 0.5f64.sqrt()).abs() < 1e-12);
+        assert!((n.0[0] - n.0[1]).abs() < 1e-12);
+        assert!(steepest_direction(&Matrix::<2>::zero()).is_none());
+    }
 }
