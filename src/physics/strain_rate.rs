@@ -51,7 +51,7 @@ pub enum YieldSurface {
 }
 
 /// The least-squares velocity gradient of eq. 19 at fluid particle i, with walls seen through
-/// their boundary condition.
+/// their boundary condition; zero for a particle with too few pairs to fit (not sheared).
 fn velocity_gradient<const D: usize>(s: &State<D>, pairs: &PairList<D>, i: usize) -> Matrix<D> {
     fit(s, pairs, i, None).unwrap_or_else(Matrix::zero)
 }
