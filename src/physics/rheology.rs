@@ -285,8 +285,11 @@ mod tests {
         };
         let rate = b.unyielded_rate().expect("Bingham has a plateau");
         assert!(close(rate, 0.05));
+        // At the rate the plateau ends; beyond it the yielded branch τ_y/|D| + µ_B.
         assert_eq!(b.viscosity(rate), 200.0);
-        assert!(b.viscosity(1.0001 * rate) < 200.0);
+        assert_eq!(b.viscosity(0.9999 * rate), 200.0);
+        let beyond = 1.0001 * rate;
+        assert!(close(b.viscosity(beyond), 10.0 / beyond + 2.0));
         let hb = Rheology::HerschelBulkley {
             consistency: 3.0,
             exponent: 0.5,
@@ -295,7 +298,8 @@ mod tests {
         };
         let rate = hb.unyielded_rate().expect("Herschel–Bulkley has a plateau");
         assert_eq!(hb.viscosity(rate), 300.0);
-        assert!(hb.viscosity(1.0001 * rate) < 300.0);
+        let beyond = 1.0001 * rate;
+        assert!(close(hb.viscosity(beyond), 6.0 / beyond + 3.0 / beyond.sqrt()));
         let no_yield = Rheology::Bingham {
             viscosity: 2.0,
             yield_stress: 0.0,
