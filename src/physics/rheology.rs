@@ -299,7 +299,10 @@ mod tests {
         let rate = hb.unyielded_rate().expect("Herschel–Bulkley has a plateau");
         assert_eq!(hb.viscosity(rate), 300.0);
         let beyond = 1.0001 * rate;
-        assert!(close(hb.viscosity(beyond), 6.0 / beyond + 3.0 / beyond.sqrt()));
+        assert!(close(
+            hb.viscosity(beyond),
+            6.0 / beyond + 3.0 / beyond.sqrt()
+        ));
         let no_yield = Rheology::Bingham {
             viscosity: 2.0,
             yield_stress: 0.0,
