@@ -61,17 +61,25 @@ fn plugs_of_other_yield_stresses_are_as_wide_as_the_yield_stress_makes_them() {
         let report = validate::run("non_newtonian_channel", &out("plug"), true, &sets)
             .expect("validation runs");
         println!("{}", report.render());
-        report.passed()
+        report
     };
-    assert!(run(&["materials.fluid.yield_stress=0.3"]));
-    assert!(run(&[
-        "materials.fluid.yield_stress=0.4",
-        "particles.dx=5e-4"
-    ]));
-    assert!(!run(&[
+    assert!(run(&["materials.fluid.yield_stress=0.3"]).passed());
+    assert!(run(&["materials.fluid.yield_stress=0.4", "particles.dx=5e-4"]).passed());
+    // The central fit: the profile still passes, the plug does not.
+    let central = run(&[
         "materials.fluid.yield_stress=0.3",
-        "viscous.yield_surface=central"
-    ]));
+        "viscous.yield_surface=central",
+    ]);
+    let failed: Vec<&str> = central
+        .metrics
+        .iter()
+        .filter(|m| !m.passed)
+        .map(|m| m.name.as_str())
+        .collect();
+    assert!(
+        failed.len() == 1 && failed[0].starts_with("|plug width"),
+        "{failed:?}"
+    );
 }
 
 #[test]
