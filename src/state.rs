@@ -110,6 +110,8 @@ pub struct Settings {
     pub shifting_a: f64,
     /// The speed in D = A h |u| Δt: the particle's (paper) or the fastest.
     pub shifting_speed: crate::physics::shifting::ShiftSpeed,
+    /// Where the floor D0 shifts.
+    pub shifting_floor_region: crate::physics::shifting::FloorRegion,
     /// Compound shifting floor D0 in units of h² (paper: 0.01).
     pub shifting_d0_h2: f64,
     /// Largest shift per step, in units of dx.

@@ -255,6 +255,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         surface_ramp: case.free_surface.ramp,
         shifting_a: s.a,
         shifting_speed: s.speed,
+        shifting_floor_region: s.floor_region,
         shifting_d0_h2: s.d0,
         shifting_cap_dx: s.cap,
         shifting_limit_taylor: s.limit_taylor,

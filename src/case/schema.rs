@@ -222,6 +222,9 @@ pub struct ShiftingSettings {
     /// D0 in units of h² (paper: 0.01).
     #[serde(default = "defaults::shifting_d0")]
     pub d0: f64,
+    /// Where the floor D0 shifts: `everywhere` (paper eq. 11) or `interior`.
+    #[serde(default)]
+    pub floor_region: crate::physics::shifting::FloorRegion,
     /// Largest shift per step in units of dx.
     #[serde(default = "defaults::shifting_cap")]
     pub cap: f64,
@@ -250,6 +253,7 @@ impl Default for ShiftingSettings {
             a: defaults::shifting_a(),
             speed: Default::default(),
             d0: defaults::shifting_d0(),
+            floor_region: Default::default(),
             cap: defaults::shifting_cap(),
             limit_taylor: false,
             tensile_r: defaults::tensile_r(),

@@ -27,6 +27,19 @@ pub enum ShiftSpeed {
     Fastest,
 }
 
+/// Where the floor D0 shifts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FloorRegion {
+    /// Every fluid particle (paper eq. 11).
+    #[default]
+    Everywhere,
+    /// At the floor, a particle with a wall or dummy particle in its support is not shifted and
+    /// one with a free-surface particle in it only tangentially: there ∇C measures the cut
+    /// support, not disorder, and shifting it moves still water (docs/validation.md).
+    Interior,
+}
+
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ShiftStats {
     /// Largest shift this step, in units of dx.
@@ -78,7 +91,15 @@ fn shift_of<const D: usize>(
     };
     let d = (st.shifting_a * h * speed * dt).max(d0);
     let mut shift = grad_c * (-d);
-    if p.div_position[i] < st.free_surface_threshold + st.shifting_band {
+    let at_floor = d <= d0 && st.shifting_floor_region == FloorRegion::Interior;
+    let in_support =
+        |test: &dyn Fn(usize) -> bool| pairs.range(i).any(|k| test(pairs.neighbour[k] as usize));
+    if at_floor && in_support(&|j| p.kind[j] != Kind::Fluid) {
+        return Vector::zero();
+    }
+    let surface_in_support =
+        at_floor && in_support(&|j| p.kind[j] == Kind::Fluid && p.free_surface[j]);
+    if surface_in_support || p.div_position[i] < st.free_surface_threshold + st.shifting_band {
         let n = free_surface::outward_normal(p, pairs, i);
         if n == Vector::zero() {
             return Vector::zero();
