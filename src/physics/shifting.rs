@@ -6,6 +6,8 @@
 //! with another phase (paper §2.6); the shift is capped; the velocity is then Taylor-corrected
 //! (u ← u + δr·∇u) so shifting moves particles through the flow field, not the flow;
 //! optionally limited so that it creates no new extremum (`limit_increment`).
+//! With `shifting.floor_region = "interior"` the floor D0 leaves the cut supports beside walls
+//! and under the free surface alone (`FloorRegion`), which keeps still water still.
 
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
