@@ -133,6 +133,8 @@ pub struct Settings {
     pub interface_relaxation_time: f64,
     /// Relaxation of the density-invariant PPE source (0: divergence-free only, as the paper).
     pub density_relaxation: f64,
+    /// The p_i of the difference-form pressure gradient (`pressure_gradient::GradientReference`).
+    pub gradient_reference: crate::physics::pressure_gradient::GradientReference,
     /// Floor of the time over which that source closes its error, s (0: the step).
     pub density_relaxation_time: f64,
     /// Above this speed a fluid particle inside the fluid is reset (`physics::runaways`; 0: off).

@@ -267,6 +267,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         interface_density: case.solver.interface_density,
         interface_relaxation_time: case.solver.interface_relaxation_time,
         density_relaxation: case.solver.density_relaxation,
+        gradient_reference: case.solver.gradient_reference,
         density_relaxation_time: case.solver.density_relaxation_time,
         runaway_speed: case.solver.runaway_speed,
         kernel_correction: case.solver.kernel_correction,

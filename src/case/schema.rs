@@ -131,6 +131,10 @@ pub struct SolverSettings {
     /// imposes stays bounded as Δt falls (0: every step closes `density_relaxation` of it).
     #[serde(default)]
     pub density_relaxation_time: f64,
+    /// The p_i subtracted in the difference-form pressure gradient: `clipped` to the range
+    /// of the neighbours' pressures (default) or `own` (the paper's eq. 9).
+    #[serde(default)]
+    pub gradient_reference: crate::physics::pressure_gradient::GradientReference,
     /// Speed, m/s, above which a fluid particle inside the fluid is taken for a numerical
     /// runaway and given its neighbours' mean velocity (`physics::runaways`; 0: off).
     #[serde(default)]
@@ -157,6 +161,7 @@ impl Default for SolverSettings {
             interface_relaxation_time: 0.0,
             density_relaxation: 0.0,
             density_relaxation_time: 0.0,
+            gradient_reference: Default::default(),
             runaway_speed: 0.0,
             kernel_correction: true,
             preconditioner: defaults::ppe_preconditioner(),

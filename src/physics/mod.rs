@@ -7,6 +7,7 @@ pub mod gradient;
 pub mod interface;
 pub mod phases;
 pub mod pressure;
+pub mod pressure_gradient;
 pub mod rheology;
 pub mod runaways;
 pub mod saturation;

@@ -14,6 +14,7 @@ use crate::particles::{Kind, Particles};
 use crate::physics::free_surface::fills;
 use crate::physics::gradient::corrected_grad;
 use crate::physics::interface::{self, InterfaceDensity};
+use crate::physics::pressure_gradient::{correct_velocity, pair_density};
 use crate::physics::walls;
 use crate::state::State;
 use crate::vector::{Matrix, Vector};
@@ -245,37 +246,6 @@ fn wall_row<const D: usize>(
         }
     }
     wall_gradient[w].dot(&offset)
-}
-
-/// The density averaged along the segment from i to j, from the cubic through ρ̃ and ∇ρ̃ at both
-/// ends: (ρ̃_i + ρ̃_j)/2 + (∇ρ̃_i − ∇ρ̃_j)·(r_j − r_i)/12, kept between the two end values. The
-/// pressure difference of a fluid at rest is exactly g times this integral, so using it in the
-/// PPE and the pressure gradient keeps a layered fluid at rest where the endpoint mean would
-/// not. One phase: ρ̃ is uniform and this is ρ. With `InterfaceDensity::Sharp`, the sharp
-/// layered density's path mean instead (`interface::sharp_path_density`).
-#[inline]
-fn pair_density<const D: usize>(
-    p: &Particles<D>,
-    pairs: &PairList<D>,
-    mode: InterfaceDensity,
-    i: usize,
-    k: usize,
-) -> f64 {
-    let j = pairs.neighbour[k] as usize;
-    if mode == InterfaceDensity::Sharp {
-        return interface::sharp_path_density(p, i, j);
-    }
-    let rho_i = p.smoothed_density[i];
-    if p.kind[j] != Kind::Fluid {
-        // A wall stands in for the fluid beside i: the density halfway along the path, from
-        // i's ρ̃ and ∇ρ̃ (ρ̃_i itself inside one phase).
-        let path = rho_i - 0.5 * p.density_gradient[i].dot(&pairs.rij[k]);
-        return path.clamp(0.5 * rho_i, 2.0 * rho_i);
-    }
-    let rho_j = p.smoothed_density[j];
-    let path = 0.5 * (rho_i + rho_j)
-        - (p.density_gradient[i] - p.density_gradient[j]).dot(&pairs.rij[k]) / 12.0;
-    path.clamp(rho_i.min(rho_j), rho_i.max(rho_j))
 }
 
 /// −2V_j (r_ij·∇W)/(r_ij²+η²) ≥ 0: the Shao & Lo (2003) Laplacian coefficient (eq. 8) times
@@ -557,7 +527,8 @@ impl<const D: usize> Ppe<D> {
             self.solution.iter_mut().for_each(|x| *x -= mean);
         }
         self.write_pressures(&mut s.particles);
-        correct_velocity(&mut s.particles, pairs, l, mode, u_star, dt);
+        let reference = s.settings.gradient_reference;
+        correct_velocity(&mut s.particles, pairs, l, (mode, reference), u_star, dt);
         let wall_velocity = |b: u16| s.wall_velocity(b);
         let p = &s.particles;
         divergence(
@@ -648,50 +619,4 @@ impl<const D: usize> Ppe<D> {
             }
         }
     }
-}
-
-/// uⁿ⁺¹ = u* − Δt/ρ_i Σ_j V_j (p_j − p_i) L_i ∇_i W_ij (eq. 9 with the difference form).
-fn correct_velocity<const D: usize>(
-    p: &mut Particles<D>,
-    pairs: &PairList<D>,
-    l: &[Matrix<D>],
-    mode: InterfaceDensity,
-    u_star: &[Vector<D>],
-    dt: f64,
-) {
-    let new: Vec<Vector<D>> = (0..p.len())
-        .into_par_iter()
-        .with_min_len(256)
-        .map(|i| {
-            if p.kind[i] != Kind::Fluid {
-                return p.velocity[i];
-            }
-            u_star[i] - pressure_gradient(p, pairs, l, mode, i) * dt
-        })
-        .collect();
-    p.velocity = new;
-}
-
-/// Pressure gradient ∇p/ρ of fluid particle i over its filled neighbours:
-/// Σ_j V_j (p_j − p_i) · 2/(ρ̃_i + ρ̃_j) · L_i ∇_i W_ij. The pair density is the one the PPE's
-/// Shao & Lo coefficients use, so across a density interface the projection stays consistent
-/// (with ρ̃_i alone, a layer of water on a heavier fluid is pushed up); walls take the density halfway to them.
-pub fn pressure_gradient<const D: usize>(
-    p: &Particles<D>,
-    pairs: &PairList<D>,
-    l: &[Matrix<D>],
-    mode: InterfaceDensity,
-    i: usize,
-) -> Vector<D> {
-    let pi = p.pressure[i];
-    let mut g = Vector::zero();
-    for k in pairs.range(i) {
-        let j = pairs.neighbour[k] as usize;
-        if !fills(p, j) {
-            continue;
-        }
-        g += corrected_grad(&l[i], pairs, k)
-            * (p.volume[j] * (p.pressure[j] - pi) / pair_density(p, pairs, mode, i, k));
-    }
-    g
 }

@@ -17,7 +17,7 @@
 use crate::linalg::{BiCgStab, CsrMatrix, HierarchyAge, Preconditioner, SolveError, SolveReport};
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
-use crate::physics::{pressure, walls};
+use crate::physics::{pressure, pressure_gradient, walls};
 use crate::state::{State, WallCondition};
 use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
@@ -281,7 +281,8 @@ fn predict_implicit<const D: usize>(
     w.pressure_force.clear();
     w.pressure_force.par_extend((0..n).into_par_iter().map(|i| {
         if p.kind[i] == Kind::Fluid && !explicit[i] {
-            pressure::pressure_gradient(p, pairs, correction, s.settings.interface_density, i) * dt
+            let forms = (s.settings.interface_density, s.settings.gradient_reference);
+            pressure_gradient::pressure_gradient(p, pairs, correction, forms, i) * dt
         } else {
             Vector::zero()
         }

@@ -4,12 +4,43 @@
 
 use super::{Report, load_case, prepare, volume_fraction};
 use crate::output::write_table;
+use crate::particles::Kind;
 use crate::plot::{Figure, Style, save_png};
 use crate::probes::front;
 use anyhow::Result;
 use std::path::Path;
 
 const A: f64 = 0.146;
+
+/// A fluid particle with fewer fluid neighbours than this (about 48 in a full support) is
+/// counted as spray.
+const SPRAY_NEIGHBOURS: usize = 20;
+
+/// Shares of the fluid particles that are interior (∇·r above the shifting band, as the volume
+/// fraction counts them) and in spray: a volume fraction taken over a few remaining interior
+/// particles says little, so the report gives both.
+fn breakup(sim: &crate::simulation::Simulation<2>) -> (f64, f64) {
+    let (s, pairs) = (&sim.state, &sim.ws.neighbours.pairs);
+    let p = &s.particles;
+    let limit = s.settings.free_surface_threshold + s.settings.shifting_band;
+    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
+    let n = fluid.len().max(1) as f64;
+    let interior = fluid
+        .iter()
+        .filter(|&&i| !p.free_surface[i] && p.div_position[i] > limit)
+        .count();
+    let spray = fluid
+        .iter()
+        .filter(|&&i| {
+            let wet = pairs.range(i).filter(|&k| {
+                let j = pairs.neighbour[k] as usize;
+                j != i && p.kind[j] == Kind::Fluid
+            });
+            wet.count() < SPRAY_NEIGHBOURS
+        })
+        .count();
+    (interior as f64 / n, spray as f64 / n)
+}
 
 pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let sets: Vec<String> = if fast {
@@ -34,6 +65,13 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     }
     let fraction_change = (volume_fraction(&sim) - fraction0).abs() / fraction0;
     let mut r = Report::new("dam_break", fast);
+    let (interior, spray) = breakup(&sim);
+    r.notes.push(format!(
+        "at the end {:.1} % of the water is interior (the sample of the volume fraction) and \
+         {:.1} % spray (fewer than {SPRAY_NEIGHBOURS} fluid neighbours in the support)",
+        100.0 * interior,
+        100.0 * spray
+    ));
     let retreat = series
         .windows(2)
         .map(|w| w[0].1 - w[1].1)
