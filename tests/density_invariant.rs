@@ -15,9 +15,11 @@ fn volume_drift(relaxation: f64) -> f64 {
             "--out",
             out.to_str().unwrap(),
         ])
+        // a/20: at a/10 (four kernel supports across the column) the source closed only 45 % of
+        // the drift with the clipped pressure gradient (3.0 % to 1.6 %; 64 % with eq. 9's form).
         .args([
             "--set",
-            "particles.dx=0.0146",
+            "particles.dx=0.0073",
             "--set",
             "time.end=0.4",
             "--set",
