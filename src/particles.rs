@@ -90,6 +90,25 @@ pub struct NewParticle<const D: usize> {
     pub wall_point: Vector<D>,
 }
 
+impl<const D: usize> NewParticle<D> {
+    /// A fluid particle at rest with unit density and volume: the lattices of the operator
+    /// checks, whose sums do not depend on the material.
+    pub fn unit_fluid(position: Vector<D>) -> Self {
+        NewParticle {
+            kind: Kind::Fluid,
+            phase: 0,
+            position,
+            velocity: Vector::zero(),
+            density: 1.0,
+            volume: 1.0,
+            viscosity: 1e-3,
+            wall_body: 0,
+            wall_normal: Vector::zero(),
+            wall_point: Vector::zero(),
+        }
+    }
+}
+
 impl<const D: usize> Particles<D> {
     pub fn len(&self) -> usize {
         self.position.len()

@@ -140,18 +140,7 @@ mod tests {
             if (position - Vector([10.0, 10.0])).norm() < 2.5 {
                 continue;
             }
-            p.push(NewParticle {
-                kind: Kind::Fluid,
-                phase: 0,
-                position,
-                velocity: Vector::zero(),
-                density: 1.0,
-                volume: 1.0,
-                viscosity: 1e-3,
-                wall_body: 0,
-                wall_normal: Vector::zero(),
-                wall_point: Vector::zero(),
-            });
+            p.push(NewParticle::unit_fluid(position));
         }
         for i in 0..p.len() {
             p.pressure[i] = 30.0 - p.position[i][1];

@@ -4,7 +4,7 @@
 use super::Report;
 use crate::kernel::Quintic;
 use crate::neighbours::{Domain, Neighbours};
-use crate::particles::{Kind, NewParticle, Particles};
+use crate::particles::{NewParticle, Particles};
 use crate::physics::{free_surface, gradient};
 use crate::vector::Vector;
 use anyhow::Result;
@@ -20,18 +20,7 @@ fn lattice<const D: usize>(n: usize) -> (Particles<D>, Neighbours<D>, Quintic<D>
             rem /= n;
             c as f64
         });
-        p.push(NewParticle {
-            kind: Kind::Fluid,
-            phase: 0,
-            position,
-            velocity: Vector::zero(),
-            density: 1.0,
-            volume: 1.0,
-            viscosity: 1e-3,
-            wall_body: 0,
-            wall_normal: Vector::zero(),
-            wall_point: Vector::zero(),
-        });
+        p.push(NewParticle::unit_fluid(position));
     }
     let domain = Domain {
         min: Vector::splat(-1.0),
