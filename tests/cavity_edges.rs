@@ -1,8 +1,9 @@
 //! A particle at a pressure peak on the edge of a cavity inside the water is not pushed by its
 //! own pressure (`solver.gradient_reference = "clipped"`, the default): the dam break at a/20
 //! runs through its splash to 1 s in under 3,000 steps. With the paper's own-pressure form
-//! (`"own"`) it took 16,266 steps to 0.76 s and stopped there, its time step collapsed
-//! (docs/validation.md, dam break; that run is not repeated here).
+//! (`"own"`) it took 16,266 steps to 0.76 s and stopped there, its time step collapsed; with the
+//! case's Taylor limiter too it stops at 0.756 s after 6,548 steps, particles thrown out of the
+//! tank (docs/validation.md, dam break; those runs are not repeated here).
 
 use isph::case;
 use isph::simulation::Simulation;

@@ -42,6 +42,18 @@ fn breakup(sim: &crate::simulation::Simulation<2>) -> (f64, f64) {
     (interior as f64 / n, spray as f64 / n)
 }
 
+/// Mechanical energy per unit mass of the water, ½|u|² − g·r (z from the tank floor): with
+/// free-slip walls and no inflow nothing can add to it, so a rise is the scheme's own.
+fn mechanical_energy(sim: &crate::simulation::Simulation<2>) -> f64 {
+    let (p, g) = (&sim.state.particles, sim.state.gravity);
+    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
+    let total: f64 = fluid
+        .iter()
+        .map(|&i| 0.5 * p.velocity[i].norm_squared() - g.dot(&p.position[i]))
+        .sum();
+    total / fluid.len().max(1) as f64
+}
+
 pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let sets: Vec<String> = if fast {
         vec!["particles.dx=0.0146".into(), "time.end=0.3".into()]
@@ -54,6 +66,7 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let tank = 4.0 * A;
     let mut sim = prepare(&case)?;
     let fraction0 = volume_fraction(&sim);
+    let energy0 = mechanical_energy(&sim);
     let scale = (2.0 * g / A).sqrt();
     let interval = 0.005;
     let mut series = vec![(0.0, front(&sim.state, 0).unwrap_or(0.0))];
@@ -71,6 +84,11 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
          {:.1} % spray (fewer than {SPRAY_NEIGHBOURS} fluid neighbours in the support)",
         100.0 * interior,
         100.0 * spray
+    ));
+    r.notes.push(format!(
+        "the mechanical energy ½|u|² + g z of the water changed by {:+.1} % (nothing in the case \
+         can add to it)",
+        100.0 * (mechanical_energy(&sim) / energy0 - 1.0)
     ));
     let retreat = series
         .windows(2)
