@@ -65,3 +65,37 @@ fn a_fast_particle_beside_still_water_is_not_accelerated_by_a_limited_shift() {
     let limited = speed_after_the_shift(true);
     assert!(limited <= 2.0 + 1e-12, "limited: {limited} m/s");
 }
+
+/// Fastest fluid particle of the a/20 dam break up to `end`, with the case's settings and
+/// `sets` on top.
+fn fastest_in_the_dam_break(end: f64, sets: &[&str]) -> f64 {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/dam_break.toml");
+    let mut sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    sets.extend(["particles.dx=0.0073".into(), format!("time.end={end}")]);
+    let c = isph::case::load(&path, &sets).expect("case loads");
+    let mut sim = isph::simulation::Simulation::from_case(&c).expect("case builds");
+    let mut fastest: f64 = 0.0;
+    while sim.state.time < end * (1.0 - 1e-12) {
+        let remaining = end - sim.state.time;
+        if sim.step(remaining).is_err() {
+            return f64::INFINITY;
+        }
+        let p = &sim.state.particles;
+        for i in 0..p.len() {
+            if p.kind[i] == isph::particles::Kind::Fluid {
+                fastest = fastest.max(p.velocity[i].norm());
+            }
+        }
+    }
+    fastest
+}
+
+/// After the returning wave hits the back wall (0.85 s), a particle sliding alone up that wall
+/// was accelerated by the plain Taylor correction (9 → 14.6 m/s at 1.08–1.14 s; 43 m/s by
+/// 1.39 s); with the limiter the case sets, no particle exceeds 8 m/s to 1.3 s, about twice
+/// the speed of the impact jets (docs/validation.md, dam break, "Past 1 s").
+#[test]
+fn the_dam_break_past_its_second_impact_throws_no_particle() {
+    let fastest = fastest_in_the_dam_break(1.3, &[]);
+    assert!(fastest < 8.0, "fastest fluid particle {fastest} m/s");
+}
