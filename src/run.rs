@@ -5,8 +5,10 @@
 use crate::case::{BuildReport, Case};
 use crate::checkpoint::{self, Checkpoint, CheckpointError};
 use crate::neighbours::PairList;
+use crate::output::step_log::{STEP_COLUMNS, step_row};
 use crate::output::{CsvWriter, Field, FieldData, PvdWriter, write_atomic, write_particles};
 use crate::particles::Kind;
+use crate::physics::energy::EnergyTotals;
 use crate::physics::pressure::mean_interior_volume_fraction;
 use crate::physics::saturation;
 use crate::physics::timestep::Limit;
@@ -125,6 +127,10 @@ pub struct Summary {
     pub restarts: usize,
     #[serde(default)]
     pub health: RunHealth,
+    /// The fluid's mechanical energy at the start and the end, and the run's sum of each
+    /// stage's change (`physics::energy`).
+    #[serde(default)]
+    pub energy: EnergyTotals,
 }
 
 /// How well the particle arrangement and the projection held up over the run: the numbers to
@@ -287,22 +293,6 @@ struct Progress {
     step_rows: u64,
     probes: Vec<ProbeProgress>,
 }
-
-const STEP_COLUMNS: [&str; 13] = [
-    "time_s",
-    "dt_s",
-    "dt_limit",
-    "ppe_iterations",
-    "ppe_residual",
-    "max_shift_dx",
-    "strain_before",
-    "strain_after",
-    "min_spacing_dx",
-    "max_speed_m_s",
-    "viscous_iterations",
-    "viscous_rows",
-    "turbulence_iterations",
-];
 
 /// Writes `OUT/checkpoint.bin` for the state at the end of the current step.
 fn save_checkpoint(
@@ -502,22 +492,9 @@ pub fn run(
         summary.steps += 1;
         summary.runaway_resets += stats.runaway_resets;
         summary.neighbour_rescans += usize::from(stats.neighbours_rescanned);
+        summary.energy.add(&stats.energy, summary.steps == 1);
         step_log
-            .row(&[
-                sim.state.time,
-                stats.dt,
-                stats.limit as u8 as f64,
-                stats.ppe.iterations as f64,
-                stats.ppe.relative_residual,
-                stats.max_shift_dx,
-                stats.ppe.strain_before,
-                stats.ppe.strain_after,
-                stats.min_spacing_dx,
-                stats.max_speed,
-                stats.viscous_iterations as f64,
-                stats.viscous_rows as f64,
-                stats.turbulence_iterations as f64,
-            ])
+            .row(&step_row(sim.state.time, &stats))
             .map_err(io)?;
         totals.iterations += stats.ppe.iterations;
         totals.strain_before += stats.ppe.strain_before;

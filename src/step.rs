@@ -5,11 +5,12 @@
 use crate::linalg::SolveError;
 use crate::neighbours::{Neighbours, OutsideDomain};
 use crate::particles::Kind;
+use crate::physics::energy::EnergyBudget;
 use crate::physics::interface::{self, InterfaceDensity};
 use crate::physics::pressure::{Ppe, PpeStats};
 use crate::physics::timestep::{self, Limit};
 use crate::physics::{
-    advect, free_surface, gradient, phases, runaways, saturation, shifting, strain_rate,
+    advect, energy, free_surface, gradient, phases, runaways, saturation, shifting, strain_rate,
     turbulence, viscosity, walls,
 };
 use crate::state::State;
@@ -25,6 +26,8 @@ pub struct Workspace<const D: usize> {
     pub position_old: Vec<Vector<D>>,
     pub velocity_old: Vec<Vector<D>>,
     pub velocity_star: Vec<Vector<D>>,
+    /// u* − Δt∇p/ρ, before the walls block what enters them (for the energy budget).
+    pub velocity_projected: Vec<Vector<D>>,
     /// D = ∇u + ∇uᵀ of every particle (paper eq. 18).
     pub strain_tensor: Vec<Matrix<D>>,
     pub viscous: viscosity::ImplicitSolve<D>,
@@ -47,6 +50,7 @@ impl<const D: usize> Workspace<D> {
             position_old: Vec::new(),
             velocity_old: Vec::new(),
             velocity_star: Vec::new(),
+            velocity_projected: Vec::new(),
             strain_tensor: Vec::new(),
             viscous: viscosity::ImplicitSolve::default(),
             ppe: Ppe::default(),
@@ -81,6 +85,8 @@ pub struct StepStats {
     /// Whether the list at rⁿ⁺¹ needed a new scan instead of the kept pairs of the scan at r*.
     pub neighbours_rescanned: bool,
     pub pairs: usize,
+    /// The fluid's mechanical energy at the end of the step and what each stage changed it by.
+    pub energy: EnergyBudget,
     pub seconds: StageSeconds,
 }
 
@@ -206,19 +212,10 @@ pub const ENERGY_JUMP: f64 = 100.0;
 /// that the start from rest, where any growth is a large ratio, is not flagged).
 pub const ENERGY_FLOOR: f64 = 0.1;
 
-/// Kinetic energy of the fluid with velocities `u` (per unit depth in 2D).
-fn kinetic_energy<const D: usize>(s: &State<D>, u: &[Vector<D>]) -> f64 {
-    let p = &s.particles;
-    (0..p.len())
-        .filter(|&i| p.kind[i] == Kind::Fluid)
-        .map(|i| 0.5 * p.mass(i) * u[i].norm_squared())
-        .sum()
-}
-
 /// Fails the step if the kinetic energy jumped by `ENERGY_JUMP` above the floor.
 fn check_energy<const D: usize>(s: &State<D>, before: f64) -> Result<(), StepError> {
     let p = &s.particles;
-    let after = kinetic_energy(s, &p.velocity);
+    let after = energy::kinetic(p, &p.velocity);
     if after <= ENERGY_JUMP * before {
         return Ok(());
     }
@@ -330,6 +327,9 @@ pub fn step<const D: usize>(
         time,
         cause,
     };
+    // The energy budget starts before particles leave or saturate, which `other` then counts.
+    let energy_start = energy::kinetic(&s.particles, &s.particles.velocity)
+        + energy::potential(&s.particles, &s.particles.position, s.gravity);
     remove_escaped(s, 0.0)?;
     if s.settings.reorder_interval > 0 && s.step % s.settings.reorder_interval as u64 == 0 {
         reorder(s, ws)?;
@@ -464,6 +464,7 @@ pub fn step<const D: usize>(
     seconds.ppe_solve = ppe.solve_seconds;
     laps.lap();
 
+    ws.velocity_projected.clone_from(&s.particles.velocity);
     walls::block_penetrating_velocities(s, &ws.neighbours.pairs);
 
     // Centred position update (eq. 10).
@@ -474,6 +475,23 @@ pub fn step<const D: usize>(
         &ws.velocity_old,
         dt,
     );
+
+    // Energy budget of the step so far (`physics::energy`): the work of each velocity change.
+    let velocities = energy::StepVelocities {
+        old: &ws.velocity_old,
+        star: &ws.velocity_star,
+        projected: &ws.velocity_projected,
+        new: &s.particles.velocity,
+    };
+    let (viscous_work, projection_work, wall_work) =
+        energy::step_work(&s.particles, &velocities, s.gravity, dt);
+    let mut budget = EnergyBudget {
+        viscous: viscous_work,
+        projection: projection_work,
+        walls: wall_work,
+        ..EnergyBudget::default()
+    };
+    let kinetic_unshifted = energy::kinetic(&s.particles, &s.particles.velocity);
 
     // Compound shifting (eq. 11) at rⁿ⁺¹ with a Taylor correction of the velocity.
     let mut max_shift_dx = 0.0;
@@ -512,12 +530,21 @@ pub fn step<const D: usize>(
         turbulence::shift(s, pairs, &ws.correction, &ws.shifts);
     }
     seconds.shifting += laps.lap();
+    let p = &s.particles;
+    if s.settings.shifting_enabled {
+        budget.shift_position = energy::potential(p, &ws.shifts, s.gravity);
+        budget.shift_velocity = energy::kinetic(p, &p.velocity) - kinetic_unshifted;
+    }
     // Beyond the paper, off unless the case sets `solver.runaway_speed`: at the end of the step,
     // so that the next step's CFL limit does not see a particle the projection threw.
     let runaway_resets = runaways::reset(s, &ws.neighbours.pairs);
+    let p = &s.particles;
+    budget.energy = energy::kinetic(p, &p.velocity) + energy::potential(p, &p.position, s.gravity);
+    // `other` is still 0 here, so `change` sums the stages measured above.
+    budget.other = budget.energy - energy_start - budget.change();
 
     check_finite(s)?;
-    check_energy(s, kinetic_energy(s, &ws.velocity_old))?;
+    check_energy(s, energy::kinetic(&s.particles, &ws.velocity_old))?;
     s.time += dt;
     s.wall_clock = s.time;
     s.step += 1;
@@ -534,6 +561,7 @@ pub fn step<const D: usize>(
         runaway_resets,
         neighbours_rescanned,
         pairs: ws.neighbours.pairs.pair_count(),
+        energy: budget,
         seconds: StageSeconds {
             total: started.elapsed().as_secs_f64(),
             ..seconds
@@ -620,7 +648,7 @@ mod tests {
         }
         let fast = fluid[7];
         s.particles.velocity[fast] = Vector([30.0, 0.0]);
-        let now = kinetic_energy(&s, &s.particles.velocity);
+        let now = energy::kinetic(&s.particles, &s.particles.velocity);
         // A 1000-fold jump in one step: caught.
         match check_energy(&s, now / 1000.0) {
             Err(StepError::EnergyJump { index, .. }) => assert_eq!(index, fast),

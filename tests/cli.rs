@@ -75,7 +75,9 @@ fn a_run_writes_frames_probes_and_a_summary() {
     assert!(steps.starts_with(
         "time_s,dt_s,dt_limit,ppe_iterations,ppe_residual,max_shift_dx,\
          strain_before,strain_after,min_spacing_dx,max_speed_m_s,\
-         viscous_iterations,viscous_rows,turbulence_iterations\n"
+         viscous_iterations,viscous_rows,turbulence_iterations,\
+         energy_J,energy_viscous_J,energy_projection_J,energy_walls_J,\
+         energy_shift_position_J,energy_shift_velocity_J,energy_other_J\n"
     ));
     let summary = summary_of(&out);
     assert_eq!(summary["finished"], true);

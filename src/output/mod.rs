@@ -4,6 +4,7 @@
 pub mod atomic;
 pub mod csv;
 pub mod pvd;
+pub mod step_log;
 pub mod vtu;
 pub mod vtu_read;
 

@@ -2,6 +2,7 @@
 //! the order of the paper's algorithm (§2.2); see `crate::step`.
 
 pub mod advect;
+pub mod energy;
 pub mod free_surface;
 pub mod gradient;
 pub mod interface;

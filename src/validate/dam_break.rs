@@ -5,6 +5,7 @@
 use super::{Report, load_case, prepare, volume_fraction};
 use crate::output::write_table;
 use crate::particles::Kind;
+use crate::physics::energy::EnergyTotals;
 use crate::plot::{Figure, Style, save_png};
 use crate::probes::front;
 use anyhow::Result;
@@ -42,18 +43,6 @@ fn breakup(sim: &crate::simulation::Simulation<2>) -> (f64, f64) {
     (interior as f64 / n, spray as f64 / n)
 }
 
-/// Mechanical energy per unit mass of the water, ½|u|² − g·r (z from the tank floor): with
-/// free-slip walls and no inflow nothing can add to it, so a rise is the scheme's own.
-fn mechanical_energy(sim: &crate::simulation::Simulation<2>) -> f64 {
-    let (p, g) = (&sim.state.particles, sim.state.gravity);
-    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
-    let total: f64 = fluid
-        .iter()
-        .map(|&i| 0.5 * p.velocity[i].norm_squared() - g.dot(&p.position[i]))
-        .sum();
-    total / fluid.len().max(1) as f64
-}
-
 pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let sets: Vec<String> = if fast {
         vec!["particles.dx=0.0146".into(), "time.end=0.3".into()]
@@ -66,14 +55,17 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let tank = 4.0 * A;
     let mut sim = prepare(&case)?;
     let fraction0 = volume_fraction(&sim);
-    let energy0 = mechanical_energy(&sim);
+    let mut energy = EnergyTotals::default();
     let scale = (2.0 * g / A).sqrt();
     let interval = 0.005;
     let mut series = vec![(0.0, front(&sim.state, 0).unwrap_or(0.0))];
     let mut t = 0.0;
     while t < case.time.end - 1e-12 {
         t = (t + interval).min(case.time.end);
-        sim.advance_to(t)?;
+        while sim.state.time < t * (1.0 - 1e-12) {
+            let stats = sim.step(t - sim.state.time)?;
+            energy.add(&stats.energy, sim.state.step == 1);
+        }
         series.push((t, front(&sim.state, 0).unwrap_or(f64::NAN)));
     }
     let fraction_change = (volume_fraction(&sim) - fraction0).abs() / fraction0;
@@ -85,10 +77,18 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
         100.0 * interior,
         100.0 * spray
     ));
+    let share = |j: f64| 100.0 * j / energy.initial_j;
     r.notes.push(format!(
         "the mechanical energy ½|u|² + g z of the water changed by {:+.1} % (nothing in the case \
-         can add to it)",
-        100.0 * (mechanical_energy(&sim) / energy0 - 1.0)
+         can add to it): projection {:+.2} %, walls {:+.2} %, shift of the positions {:+.2} %, \
+         its Taylor correction {:+.2} %, viscous {:+.2} %, the rest {:+.2} %",
+        share(energy.final_j - energy.initial_j),
+        share(energy.projection_j),
+        share(energy.walls_j),
+        share(energy.shift_position_j),
+        share(energy.shift_velocity_j),
+        share(energy.viscous_j),
+        share(energy.other_j),
     ));
     let retreat = series
         .windows(2)
