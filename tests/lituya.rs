@@ -138,5 +138,13 @@ fn lituya_gravity_runs_through_the_impact_into_a_report() {
         "The run reached {reached:.1} s after impact (finished)"
     )));
     assert!(out.join("entry_x-67.png").exists());
+    // The energy budget reaches the report: the slide's viscosity only takes energy away.
+    assert!(
+        facts.energy.viscous_j < 0.0 && facts.energy.initial_j != 0.0,
+        "{:?}",
+        facts.energy
+    );
+    assert!(md.contains("Energy of the water and the slide"));
+    assert!(out.join("energy_budget.png").exists());
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -12,6 +12,7 @@ use crate::case::Case;
 use crate::output::pvd::read_pvd;
 use crate::output::vtu_read::read_snapshot;
 use crate::output::write_atomic;
+use crate::physics::energy::EnergyTotals;
 use crate::plot::{Figure, Style, save_png};
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -63,6 +64,8 @@ pub struct RunFacts {
     pub reached_after_impact_s: f64,
     pub runaway_resets: usize,
     pub escaped_particles: usize,
+    /// The fluid's energy budget, as `summary.json` has it (model scale, J/m).
+    pub energy: EnergyTotals,
 }
 
 /// The run facts of `DIR/summary.json`, if it is there and readable.
@@ -75,7 +78,61 @@ fn run_facts(dir: &Path, impact: &Impact, froude_scale: f64) -> Option<RunFacts>
         reached_after_impact_s: s.simulated_time_s * froude_scale.sqrt() - impact.time_s,
         runaway_resets: s.runaway_resets,
         escaped_particles: s.escaped_particles,
+        energy: s.energy,
     })
+}
+
+/// Energy per unit width scales like λ³ under Froude similarity (mass per width λ², speed² and
+/// height λ); the report gives it in GJ per metre of channel at prototype scale.
+fn energy_scale_gj(froude_scale: f64) -> f64 {
+    froude_scale.powi(3) * 1e-9
+}
+
+/// The running sums of the energy budget's stages in `DIR/steps.csv` against time after
+/// impact, at prototype scale (docs/outputs.md, "Energy budget columns").
+fn energy_figure(dir: &Path, impact: &Impact, froude_scale: f64) -> Result<Option<Figure>> {
+    let path = dir.join("steps.csv");
+    if !path.exists() {
+        return Ok(None);
+    }
+    let steps = Table::read(&path)?;
+    let Some(time) = steps.column("time_s") else {
+        return Ok(None);
+    };
+    let (root, scale) = (froude_scale.sqrt(), energy_scale_gj(froude_scale));
+    let stages = [
+        ("viscous", vec!["energy_viscous_J"]),
+        ("pressure (piston included)", vec!["energy_projection_J"]),
+        ("walls", vec!["energy_walls_J"]),
+        (
+            "shifting",
+            vec!["energy_shift_position_J", "energy_shift_velocity_J"],
+        ),
+        ("other (saturation)", vec!["energy_other_J"]),
+    ];
+    let mut fig = Figure::new(
+        "Where the energy goes (running sums)",
+        "t after impact (s)",
+        "energy (GJ per m of channel)",
+    );
+    for (label, columns) in stages {
+        let Some(columns) = columns
+            .iter()
+            .map(|c| steps.column(c))
+            .collect::<Option<Vec<_>>>()
+        else {
+            return Ok(None);
+        };
+        let mut sum = 0.0;
+        let points = (0..time.len())
+            .map(|k| {
+                sum += columns.iter().map(|c| c[k]).sum::<f64>() * scale;
+                (time[k] * root - impact.time_s, sum)
+            })
+            .collect();
+        fig = fig.add(label, points, Style::Line);
+    }
+    Ok(Some(fig))
 }
 
 fn peak(table: &Table, column: &str, x_column: Option<&str>) -> Option<Peak> {
@@ -219,6 +276,9 @@ pub fn write(dir: &Path) -> Result<Option<Report>> {
             Style::Dashed,
         );
         figure("entry_x-67.png", fig, &mut report)?;
+    }
+    if let Some(fig) = energy_figure(dir, &impact, case.output.froude_scale)? {
+        figure("energy_budget.png", fig, &mut report)?;
     }
     for (label, times) in [("entry", ENTRY_TIMES), ("runup", RUNUP_TIMES)] {
         for t in times {
@@ -389,6 +449,23 @@ fn write_markdown(dir: &Path, r: &Report) -> Result<()> {
              were reset (`solver.runaway_speed`) and {} fluid particles left the domain \
              (`summary.json`).\n",
             run.reached_after_impact_s, run.runaway_resets, run.escaped_particles
+        );
+        let e = &run.energy;
+        let gj = |j: f64| j * energy_scale_gj(r.froude_scale);
+        let _ = writeln!(
+            md,
+            "Energy of the water and the slide, Σ m (½|u|² + g z) (GJ per metre of \
+             channel, z = 0 at still water; docs/outputs.md): {:.1} at the start, {:.1} at the \
+             end. What the stages did over the run: pressure {:+.1} (with the piston's work, \
+             where there is one), viscous {:+.1}, walls {:+.1}, shifting {:+.1}, other {:+.1} \
+             (mostly the saturating slide's density).\n",
+            gj(e.initial_j),
+            gj(e.final_j),
+            gj(e.projection_j),
+            gj(e.viscous_j),
+            gj(e.walls_j),
+            gj(e.shift_position_j + e.shift_velocity_j),
+            gj(e.other_j),
         );
     }
     for f in &r.figures {
