@@ -452,21 +452,24 @@ fn write_markdown(dir: &Path, r: &Report) -> Result<()> {
         );
         let e = &run.energy;
         let gj = |j: f64| j * energy_scale_gj(r.froude_scale);
-        let _ = writeln!(
-            md,
-            "Energy of the water and the slide, Σ m (½|u|² + g z) (GJ per metre of \
-             channel, z = 0 at still water; docs/outputs.md): {:.1} at the start, {:.1} at the \
-             end. What the stages did over the run: pressure {:+.1} (with the piston's work, \
-             where there is one), viscous {:+.1}, walls {:+.1}, shifting {:+.1}, other {:+.1} \
-             (mostly the saturating slide's density).\n",
-            gj(e.initial_j),
-            gj(e.final_j),
-            gj(e.projection_j),
-            gj(e.viscous_j),
-            gj(e.walls_j),
-            gj(e.shift_position_j + e.shift_velocity_j),
-            gj(e.other_j),
-        );
+        // Summaries written before the budget existed have none.
+        if *e != EnergyTotals::default() {
+            let _ = writeln!(
+                md,
+                "Energy of the water and the slide, Σ m (½|u|² + g z) (GJ per metre of \
+                 channel, z = 0 at still water; docs/outputs.md): {:.1} at the start, {:.1} at the \
+                 end. What the stages did over the run: pressure {:+.1} (with the piston's work, \
+                 where there is one), viscous {:+.1}, walls {:+.1}, shifting {:+.1}, other {:+.1} \
+                 (mostly the saturating slide's density).\n",
+                gj(e.initial_j),
+                gj(e.final_j),
+                gj(e.projection_j),
+                gj(e.viscous_j),
+                gj(e.walls_j),
+                gj(e.shift_position_j + e.shift_velocity_j),
+                gj(e.other_j),
+            );
+        }
     }
     for f in &r.figures {
         let _ = writeln!(md, "![{f}]({f})\n");
