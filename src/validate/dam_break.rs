@@ -56,6 +56,8 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let mut sim = prepare(&case)?;
     let fraction0 = volume_fraction(&sim);
     let mut energy = EnergyTotals::default();
+    // (t, running sums of the stages) after every step, for the budget's figure.
+    let mut budget: Vec<(f64, EnergyTotals)> = Vec::new();
     let scale = (2.0 * g / A).sqrt();
     let interval = 0.005;
     let mut series = vec![(0.0, front(&sim.state, 0).unwrap_or(0.0))];
@@ -65,6 +67,7 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
         while sim.state.time < t * (1.0 - 1e-12) {
             let stats = sim.step(t - sim.state.time)?;
             energy.add(&stats.energy, sim.state.step == 1);
+            budget.push((sim.state.time, energy));
         }
         series.push((t, front(&sim.state, 0).unwrap_or(f64::NAN)));
     }
@@ -144,5 +147,25 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     );
     save_png(&fig, &out.join("dam_break_front.png"))?;
     r.files.push("dam_break_front.png".into());
+    let series = |stage: fn(&EnergyTotals) -> f64| -> Vec<(f64, f64)> {
+        let e0 = energy.initial_j;
+        budget.iter().map(|(t, e)| (*t, 100.0 * stage(e) / e0)).collect()
+    };
+    let fig = Figure::new(
+        "Dam break energy budget (running sums)",
+        "t (s)",
+        "% of the initial mechanical energy",
+    )
+    .add("E - E0", series(|e| e.final_j - e.initial_j), Style::Line)
+    .add("projection", series(|e| e.projection_j), Style::Line)
+    .add("walls", series(|e| e.walls_j), Style::Line)
+    .add(
+        "shifting",
+        series(|e| e.shift_position_j + e.shift_velocity_j),
+        Style::Line,
+    )
+    .add("viscous", series(|e| e.viscous_j), Style::Line);
+    save_png(&fig, &out.join("dam_break_energy.png"))?;
+    r.files.push("dam_break_energy.png".into());
     Ok(r)
 }
