@@ -149,7 +149,10 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     r.files.push("dam_break_front.png".into());
     let series = |stage: fn(&EnergyTotals) -> f64| -> Vec<(f64, f64)> {
         let e0 = energy.initial_j;
-        budget.iter().map(|(t, e)| (*t, 100.0 * stage(e) / e0)).collect()
+        budget
+            .iter()
+            .map(|(t, e)| (*t, 100.0 * stage(e) / e0))
+            .collect()
     };
     let fig = Figure::new(
         "Dam break energy budget (running sums)",
