@@ -53,9 +53,19 @@ impl<const D: usize> Simulation<D> {
 
     /// Steps until the time reaches `t` exactly (the last step is shortened).
     pub fn advance_to(&mut self, t: f64) -> Result<(), StepError> {
+        self.advance_to_with(t, |_, _| {})
+    }
+
+    /// `advance_to`, handing every step's figures and the state after it to `each`.
+    pub fn advance_to_with(
+        &mut self,
+        t: f64,
+        mut each: impl FnMut(&StepStats, &State<D>),
+    ) -> Result<(), StepError> {
         while self.state.time < t * (1.0 - 1e-12) {
             let remaining = t - self.state.time;
-            self.step(remaining)?;
+            let stats = self.step(remaining)?;
+            each(&stats, &self.state);
         }
         Ok(())
     }

@@ -16,11 +16,11 @@ fn dam_break(dx: f64, end: f64) -> (EnergyTotals, f64) {
     let c = case::load(&path, &sets).expect("case loads");
     let mut sim = Simulation::from_case(&c).expect("case builds");
     let (mut totals, mut other) = (EnergyTotals::default(), 0.0f64);
-    while sim.state.time < end * (1.0 - 1e-12) {
-        let stats = sim.step(end - sim.state.time).expect("steps");
-        totals.add(&stats.energy, sim.state.step == 1);
+    sim.advance_to_with(end, |stats, state| {
+        totals.add(&stats.energy, state.step == 1);
         other = other.max(stats.energy.other.abs());
-    }
+    })
+    .expect("steps");
     (totals, other)
 }
 

@@ -115,7 +115,6 @@ pub struct EnergyTotals {
     pub final_j: f64,
     pub viscous_j: f64,
     pub projection_j: f64,
-    #[serde(default)]
     pub walls_j: f64,
     pub shift_position_j: f64,
     pub shift_velocity_j: f64,

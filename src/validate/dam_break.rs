@@ -64,11 +64,10 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let mut t = 0.0;
     while t < case.time.end - 1e-12 {
         t = (t + interval).min(case.time.end);
-        while sim.state.time < t * (1.0 - 1e-12) {
-            let stats = sim.step(t - sim.state.time)?;
-            energy.add(&stats.energy, sim.state.step == 1);
-            budget.push((sim.state.time, energy));
-        }
+        sim.advance_to_with(t, |stats, state| {
+            energy.add(&stats.energy, state.step == 1);
+            budget.push((state.time, energy));
+        })?;
         series.push((t, front(&sim.state, 0).unwrap_or(f64::NAN)));
     }
     let fraction_change = (volume_fraction(&sim) - fraction0).abs() / fraction0;
