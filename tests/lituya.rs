@@ -146,5 +146,27 @@ fn lituya_gravity_runs_through_the_impact_into_a_report() {
     );
     assert!(md.contains("Energy of the water and the slide"));
     assert!(out.join("energy_budget.png").exists());
+    // The energy probes: sliding from rest to the impact, the slide gains less kinetic energy
+    // than it loses potential energy (its viscosity and the water take the rest); the water
+    // starts at rest.
+    let slide = Table::read(&out.join("probes/energy_landslide.csv")).unwrap();
+    let water = Table::read(&out.join("probes/energy_water.csv")).unwrap();
+    assert_eq!(slide.header, ["time_s", "kinetic_j", "potential_j"]);
+    let (t, kinetic, potential) = (
+        slide.column("time_s").unwrap(),
+        slide.column("kinetic_j").unwrap(),
+        slide.column("potential_j").unwrap(),
+    );
+    let at_impact = (0..t.len())
+        .rfind(|&k| t[k] <= impact.time_s)
+        .expect("rows before the impact");
+    let gained = kinetic[at_impact] - kinetic[0];
+    let lost = potential[0] - potential[at_impact];
+    assert!(
+        gained > 0.0 && gained < lost,
+        "the slide gained {gained:e} J/m of kinetic energy for {lost:e} of potential"
+    );
+    let still = water.column("kinetic_j").unwrap()[0];
+    assert!(still < 1e-6 * lost, "the water starts at {still:e} J/m");
     std::fs::remove_dir_all(&out).unwrap();
 }

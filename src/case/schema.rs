@@ -581,6 +581,8 @@ pub enum ProbeSpec {
     },
     /// Front and centroid position and speed of a material's body (the slide's impact).
     Motion { name: String, material: String },
+    /// Kinetic and potential energy of a material's particles (where a slide's energy goes).
+    Energy { name: String, material: String },
     /// Velocity along a line at chosen times.
     VelocityProfile {
         name: String,
@@ -609,6 +611,7 @@ impl ProbeSpec {
             | ProbeSpec::Highest { name, .. }
             | ProbeSpec::LayerThickness { name, .. }
             | ProbeSpec::Motion { name, .. }
+            | ProbeSpec::Energy { name, .. }
             | ProbeSpec::VelocityProfile { name, .. }
             | ProbeSpec::SurfaceProfile { name, .. } => name,
         }
@@ -620,7 +623,8 @@ impl ProbeSpec {
             ProbeSpec::Front { material, .. }
             | ProbeSpec::Highest { material, .. }
             | ProbeSpec::LayerThickness { material, .. }
-            | ProbeSpec::Motion { material, .. } => Some(material),
+            | ProbeSpec::Motion { material, .. }
+            | ProbeSpec::Energy { material, .. } => Some(material),
             _ => None,
         }
     }

@@ -373,9 +373,10 @@ pub fn check(c: &Case) -> Vec<String> {
                     !within(*x_start) || !within(*x_end)
                 }
                 ProbeSpec::LayerThickness { point, .. } => !inside(*point),
-                ProbeSpec::Front { .. } | ProbeSpec::Highest { .. } | ProbeSpec::Motion { .. } => {
-                    false
-                }
+                ProbeSpec::Front { .. }
+                | ProbeSpec::Highest { .. }
+                | ProbeSpec::Motion { .. }
+                | ProbeSpec::Energy { .. } => false,
             };
             if outside {
                 p.push(format!(

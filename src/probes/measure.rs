@@ -176,3 +176,16 @@ pub fn body_motion(s: &State<2>, phase: u16) -> Option<BodyMotion> {
         centroid_speed: (momentum * (1.0 / mass)).norm(),
     })
 }
+
+/// Kinetic energy Σ ½ m |u|² and potential energy −Σ m g·r (zero at the origin) of the fluid
+/// particles of `phase`, per unit width in 2D.
+pub fn phase_energy(s: &State<2>, phase: u16) -> (f64, f64) {
+    let p = &s.particles;
+    particles_of(s, phase).fold((0.0, 0.0), |(kinetic, potential), i| {
+        let m = p.mass(i);
+        (
+            kinetic + 0.5 * m * p.velocity[i].norm_squared(),
+            potential - m * s.gravity.dot(&p.position[i]),
+        )
+    })
+}

@@ -11,7 +11,7 @@ use crate::case::schema::ProbeSpec;
 use crate::output::CsvWriter;
 use crate::state::State;
 use crate::vector::Vector;
-use measure::{body_motion, highest_connected, layer_thickness};
+use measure::{body_motion, highest_connected, layer_thickness, phase_energy};
 use std::io;
 use std::path::Path;
 
@@ -22,6 +22,8 @@ enum Dim {
     Length,
     Speed,
     Pressure,
+    /// Energy per unit width (2D): mass per width λ², speed² and height λ.
+    Energy,
 }
 
 impl Dim {
@@ -29,6 +31,7 @@ impl Dim {
         match self {
             Dim::Time | Dim::Speed => lambda.sqrt(),
             Dim::Length | Dim::Pressure => lambda,
+            Dim::Energy => lambda.powi(3),
         }
     }
 }
@@ -54,6 +57,9 @@ enum Probe {
         normal: Vector<2>,
     },
     Motion {
+        phase: u16,
+    },
+    Energy {
         phase: u16,
     },
     Profile {
@@ -116,7 +122,7 @@ pub struct ProbeProgress {
     pub next: usize,
 }
 
-use Dim::{Length as L, Pressure as P, Speed as U, Time as T};
+use Dim::{Energy as E, Length as L, Pressure as P, Speed as U, Time as T};
 
 impl Probes {
     /// Opens one CSV per probe; `froude_scale` is the model-to-prototype length ratio λ. With
@@ -195,6 +201,12 @@ impl Probes {
                         ("centroid_x_m", L),
                         ("centroid_speed_m_s", U),
                     ],
+                ),
+                ProbeSpec::Energy { material, .. } => (
+                    Probe::Energy {
+                        phase: phase_of(material),
+                    },
+                    &[("time_s", T), ("kinetic_j", E), ("potential_j", E)],
                 ),
                 ProbeSpec::VelocityProfile {
                     start,
@@ -292,6 +304,10 @@ impl Probes {
                     Some(m) => vec![m.front_x, m.front_speed, m.centroid_x, m.centroid_speed],
                     None => vec![NONE; 4],
                 },
+                Probe::Energy { phase } => {
+                    let (kinetic, potential) = phase_energy(s, *phase);
+                    vec![kinetic, potential]
+                }
                 Probe::Profile { .. } | Probe::SurfaceProfile { .. } => continue,
             };
             let mut values = vec![s.time];
