@@ -30,14 +30,24 @@ fn fluid_sum<const D: usize, const K: usize>(
     in_order(&partials)
 }
 
-/// Σ ½ m |u|² over the fluid particles, with velocities `u`.
-pub fn kinetic<const D: usize>(p: &Particles<D>, u: &[Vector<D>]) -> f64 {
-    fluid_sum(p, |i| [0.5 * p.mass(i) * u[i].norm_squared()])[0]
+/// ½ m |u|² of particle i moving at `u`.
+pub fn kinetic_of<const D: usize>(p: &Particles<D>, i: usize, u: Vector<D>) -> f64 {
+    0.5 * p.mass(i) * u.norm_squared()
 }
 
-/// −Σ m g·r over the fluid particles, at positions `r` (zero at the origin).
+/// −m g·r of particle i at `r` (zero at the origin).
+pub fn potential_of<const D: usize>(p: &Particles<D>, i: usize, r: Vector<D>, g: Vector<D>) -> f64 {
+    -p.mass(i) * g.dot(&r)
+}
+
+/// Σ ½ m |u|² over the fluid particles, with velocities `u`.
+pub fn kinetic<const D: usize>(p: &Particles<D>, u: &[Vector<D>]) -> f64 {
+    fluid_sum(p, |i| [kinetic_of(p, i, u[i])])[0]
+}
+
+/// −Σ m g·r over the fluid particles, at positions `r`.
 pub fn potential<const D: usize>(p: &Particles<D>, r: &[Vector<D>], gravity: Vector<D>) -> f64 {
-    fluid_sum(p, |i| [-p.mass(i) * gravity.dot(&r[i])])[0]
+    fluid_sum(p, |i| [potential_of(p, i, r[i], gravity)])[0]
 }
 
 /// The velocities a step passes through, for the work of its stages: uⁿ, the intermediate

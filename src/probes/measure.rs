@@ -1,6 +1,7 @@
 //! What the probes measure: pure functions of the particle state.
 
 use crate::particles::Kind;
+use crate::physics::energy;
 use crate::state::State;
 use crate::vector::Vector;
 
@@ -182,10 +183,9 @@ pub fn body_motion(s: &State<2>, phase: u16) -> Option<BodyMotion> {
 pub fn phase_energy(s: &State<2>, phase: u16) -> (f64, f64) {
     let p = &s.particles;
     particles_of(s, phase).fold((0.0, 0.0), |(kinetic, potential), i| {
-        let m = p.mass(i);
         (
-            kinetic + 0.5 * m * p.velocity[i].norm_squared(),
-            potential - m * s.gravity.dot(&p.position[i]),
+            kinetic + energy::kinetic_of(p, i, p.velocity[i]),
+            potential + energy::potential_of(p, i, p.position[i], s.gravity),
         )
     })
 }

@@ -102,13 +102,13 @@ fn energy_figure(dir: &Path, impact: &Impact, froude_scale: f64) -> Result<Optio
     let (root, scale) = (froude_scale.sqrt(), energy_scale_gj(froude_scale));
     let stages = [
         ("viscous", vec!["energy_viscous_J"]),
-        ("pressure (piston included)", vec!["energy_projection_J"]),
+        ("pressure (with any piston)", vec!["energy_projection_J"]),
         ("walls", vec!["energy_walls_J"]),
         (
             "shifting",
             vec!["energy_shift_position_J", "energy_shift_velocity_J"],
         ),
-        ("other (saturation)", vec!["energy_other_J"]),
+        ("other (saturation, resets)", vec!["energy_other_J"]),
     ];
     let mut fig = Figure::new(
         "Where the energy goes (running sums)",
@@ -460,7 +460,7 @@ fn write_markdown(dir: &Path, r: &Report) -> Result<()> {
                  channel, z = 0 at still water; docs/outputs.md): {:.1} at the start, {:.1} at the \
                  end. What the stages did over the run: pressure {:+.1} (with the piston's work, \
                  where there is one), viscous {:+.1}, walls {:+.1}, shifting {:+.1}, other {:+.1} \
-                 (mostly the saturating slide's density).\n",
+                 (saturating particles' density, runaway resets, particles that left).\n",
                 gj(e.initial_j),
                 gj(e.final_j),
                 gj(e.projection_j),
