@@ -36,6 +36,9 @@ pub struct BenchRow {
     pub frame_seconds: f64,
     /// Resident memory added by the simulation, bytes per particle (None off Linux).
     pub bytes_per_particle: Option<f64>,
+    /// The most resident memory the simulation added at any moment of the run (its set-up
+    /// included), bytes per particle (None off Linux).
+    pub peak_bytes_per_particle: Option<f64>,
 }
 
 impl BenchRow {
@@ -60,6 +63,7 @@ pub fn dam_break(across: usize, length: Length, variant: &str) -> Result<BenchRo
             .map(String::from),
     );
     let c = case::load(&path, &overrides)?;
+    reset_peak_resident();
     let resident_before = resident_bytes();
     let mut sim = Simulation::from_case(&c).map_err(anyhow::Error::msg)?;
     let mut stages = StageSeconds::default();
@@ -74,6 +78,7 @@ pub fn dam_break(across: usize, length: Length, variant: &str) -> Result<BenchRo
     }
     let seconds = started.elapsed().as_secs_f64();
     let resident_after = resident_bytes();
+    let peak = peak_resident_bytes();
     let frame = std::env::temp_dir().join(format!("isph-bench-{}.vtu", std::process::id()));
     let frame_started = Instant::now();
     vtu::write_particles(&frame, &sim.state.particles, &[])?;
@@ -93,6 +98,9 @@ pub fn dam_break(across: usize, length: Length, variant: &str) -> Result<BenchRo
         bytes_per_particle: resident_before
             .zip(resident_after)
             .map(|(a, b)| b.saturating_sub(a) as f64 / n as f64),
+        peak_bytes_per_particle: resident_before
+            .zip(peak)
+            .map(|(a, b)| b.saturating_sub(a) as f64 / n as f64),
     })
 }
 
@@ -101,6 +109,20 @@ fn resident_bytes() -> Option<u64> {
     let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
     let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
     Some(pages * 4096)
+}
+
+/// Resets the process's peak resident set size to the current one (Linux: `/proc/self/clear_refs`),
+/// so that each run's peak is its own.
+fn reset_peak_resident() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// Peak resident set size since the last reset (`VmHWM`), bytes.
+fn peak_resident_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
 }
 
 /// Markdown tables of dam-break runs: every resolution with every variant (the first variant is
@@ -124,8 +146,9 @@ pub fn dam_break_table(
             .map_or(String::new(), |m| format!(" or {m} steps")),
         rayon::current_num_threads()
     );
-    s += "| variant | a/dx | particles | steps | s/step | vs first | particle-steps/s | PPE it/step | neighbours | kernel sums | turbulence | viscous | PPE assembly, correction | PPE solve | shifting | frame s | bytes/particle |\n";
-    s += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    s += "| variant | a/dx | particles | steps | s/step | vs first | particle-steps/s | PPE it/step | neighbours | kernel sums | turbulence | viscous | PPE assembly, correction | PPE solve | shifting | frame s | bytes/particle | peak bytes/particle |\n";
+    s += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    let bytes = |b: Option<f64>| b.map_or("—".to_string(), |b| format!("{b:.0}"));
     for &n in resolutions {
         let mut first: Option<f64> = None;
         for v in variants {
@@ -135,7 +158,7 @@ pub fn dam_break_table(
             let share = |x: f64| format!("{:.0} %", 100.0 * x / r.seconds);
             let st = &r.stages;
             s += &format!(
-                "| {} | {} | {} | {} | {:.4} | {:.2} | {:.3e} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {:.3} | {} |\n",
+                "| {} | {} | {} | {} | {:.4} | {:.2} | {:.3e} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {:.3} | {} | {} |\n",
                 if v.is_empty() { "case as is" } else { v },
                 r.particles_across,
                 r.particles,
@@ -152,8 +175,8 @@ pub fn dam_break_table(
                 share(st.ppe_solve),
                 share(st.shifting),
                 r.frame_seconds,
-                r.bytes_per_particle
-                    .map_or("—".to_string(), |b| format!("{b:.0}")),
+                bytes(r.bytes_per_particle),
+                bytes(r.peak_bytes_per_particle),
             );
         }
     }

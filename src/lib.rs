@@ -32,6 +32,7 @@
 //! ```
 
 pub mod bench;
+pub mod buffers;
 pub mod case;
 pub mod checkpoint;
 pub mod kernel;

@@ -4,6 +4,7 @@
 //! resolved once, here. Within a step the list at rⁿ⁺¹ is refreshed from the pairs the scan at
 //! r* kept, without a second scan of the cells.
 
+use crate::buffers;
 use crate::kernel::Quintic;
 use crate::particles::Kind;
 use crate::vector::Vector;
@@ -451,6 +452,7 @@ impl<const D: usize> Neighbours<D> {
                     *kept = (list.len() - before) as u32;
                     *count = within;
                 }
+                buffers::trim(list);
             });
         self.counts = counts;
         self.found = found;
@@ -476,10 +478,10 @@ impl<const D: usize> Neighbours<D> {
         }
         let total = running as usize;
         let pairs = &mut self.pairs;
-        pairs.neighbour.resize(total, 0);
-        pairs.rij.resize(total, Vector::zero());
-        pairs.w.resize(total, 0.0);
-        pairs.f.resize(total, 0.0);
+        buffers::resize_with_headroom(&mut pairs.neighbour, total, 0);
+        buffers::resize_with_headroom(&mut pairs.rij, total, Vector::zero());
+        buffers::resize_with_headroom(&mut pairs.w, total, 0.0);
+        buffers::resize_with_headroom(&mut pairs.f, total, 0.0);
         let nb = SyncPtr(pairs.neighbour.as_mut_ptr());
         let rij = SyncPtr(pairs.rij.as_mut_ptr());
         let w = SyncPtr(pairs.w.as_mut_ptr());

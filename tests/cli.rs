@@ -516,6 +516,11 @@ fn bench_times_variants_side_by_side_and_rejects_a_bad_one() {
     assert_eq!(amg[4], "3");
     let iterations = |c: &[String]| c[8].parse::<f64>().unwrap();
     assert!(iterations(&amg) < iterations(&jacobi), "{text}");
+    // Memory (Linux): the peak the run added is at least what it holds at its end.
+    let (resident, peak) = (&jacobi[17], &jacobi[18]);
+    if let (Ok(resident), Ok(peak)) = (resident.parse::<f64>(), peak.parse::<f64>()) {
+        assert!(peak >= resident && peak > 0.0, "{text}");
+    }
 
     let o = isph(&[
         "bench",

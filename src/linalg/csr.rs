@@ -1,6 +1,7 @@
 //! Compressed sparse row matrix with u32 column indices.
 
 use super::vectors::{BLOCK, in_order};
+use crate::buffers;
 use rayon::prelude::*;
 
 #[derive(Clone, Debug, Default)]
@@ -8,17 +9,34 @@ pub struct CsrMatrix {
     pub row_start: Vec<u32>,
     pub col: Vec<u32>,
     pub val: Vec<f64>,
-    /// Per-chunk buffers of `assemble`, kept so that reassembly does not allocate.
+    /// The chunks of `assemble`, kept between assemblies: their sizes place the next one.
     chunks: Vec<RowChunk>,
 }
 
-/// Rows of one chunk under assembly.
+/// One chunk of rows under `assemble`. It writes its entries straight into its region of the
+/// matrix's arrays (sized from its last assembly) and only what overflows into `spill`, so that
+/// the matrix is not held twice: copying from per-chunk buffers kept both, 0.8 KB a particle
+/// beside the matrix's 0.5 KB at 10⁶ particles (docs/performance.md).
 #[derive(Clone, Debug, Default)]
 struct RowChunk {
+    /// Entries of each row.
+    lengths: Vec<u32>,
+    /// Size of the region: the chunk's entries at its last assembly plus `HEADROOM`.
+    region: usize,
+    /// Entries written into the region.
+    used: usize,
+    spill_col: Vec<u32>,
+    spill_val: Vec<f64>,
+    /// The row being built.
+    entries: Vec<(u32, f64)>,
+}
+
+/// Rows built by one task of `from_rows`.
+#[derive(Default)]
+struct RowPiece {
     lengths: Vec<u32>,
     col: Vec<u32>,
     val: Vec<f64>,
-    entries: Vec<(u32, f64)>,
 }
 
 impl CsrMatrix {
@@ -122,9 +140,9 @@ impl CsrMatrix {
     }
 
     /// Rebuilds the matrix row by row in parallel. `build_row(r, entries)` pushes the
-    /// (column, value) entries of row r, in any order and with repeats (summed here), and returns
-    /// the row's right-hand side. One pass: rows are built once, in a few chunks per thread, each
-    /// into its own buffers (kept in `chunks` between calls), then copied into place.
+    /// (column, value) entries of row r, in any order and with repeats (summed here, in the
+    /// order pushed), and returns the row's right-hand side. One pass: rows are built once, in a
+    /// few chunks per thread, each into its region of the arrays, which are then closed up.
     pub fn assemble<R, F>(&mut self, rows: usize, rhs: &mut Vec<R>, build_row: F)
     where
         R: Send + Clone + Default,
@@ -135,57 +153,113 @@ impl CsrMatrix {
             .clamp(256, usize::MAX);
         let count = rows.div_ceil(chunk);
         self.chunks.resize_with(count, Default::default);
+        let total: usize = self.chunks[..count].iter().map(|c| c.region).sum();
+        buffers::resize_with_headroom(&mut self.col, total, 0);
+        buffers::resize_with_headroom(&mut self.val, total, 0.0);
         rhs.clear();
         rhs.resize(rows, R::default());
-        self.chunks
+        let mut regions = Vec::with_capacity(count);
+        let (mut col_rest, mut val_rest) = (&mut self.col[..], &mut self.val[..]);
+        for c in &self.chunks[..count] {
+            let (col, col_next) = col_rest.split_at_mut(c.region);
+            let (val, val_next) = val_rest.split_at_mut(c.region);
+            regions.push((col, val));
+            (col_rest, val_rest) = (col_next, val_next);
+        }
+        self.chunks[..count]
             .par_iter_mut()
+            .zip(regions)
             .zip(rhs.par_chunks_mut(chunk))
             .enumerate()
-            .for_each(|(c, (buffer, rhs))| {
-                let RowChunk {
-                    lengths,
-                    col,
-                    val,
-                    entries: e,
-                } = buffer;
-                lengths.clear();
-                col.clear();
-                val.clear();
+            .for_each(|(c, ((buffer, (col, val)), rhs))| {
+                buffer.lengths.clear();
+                buffer.used = 0;
+                buffer.spill_col.clear();
+                buffer.spill_val.clear();
                 for (k, b) in rhs.iter_mut().enumerate() {
+                    let e = &mut buffer.entries;
                     e.clear();
                     *b = build_row(c * chunk + k, e);
                     sort_nearly_sorted(e);
-                    let before = col.len();
-                    for &(column, v) in e.iter() {
-                        if col.len() > before && col[col.len() - 1] == column {
-                            *val.last_mut().expect("an entry was pushed") += v;
-                        } else {
-                            col.push(column);
-                            val.push(v);
-                        }
+                    let len = sum_repeats(e);
+                    let (start, fit) = (buffer.used, len.min(col.len() - buffer.used));
+                    let region = col[start..start + fit]
+                        .iter_mut()
+                        .zip(&mut val[start..start + fit]);
+                    for ((c, v), &(column, value)) in region.zip(&e[..fit]) {
+                        (*c, *v) = (column, value);
                     }
-                    lengths.push((col.len() - before) as u32);
+                    buffer.used += fit;
+                    for &(column, value) in &e[fit..len] {
+                        buffer.spill_col.push(column);
+                        buffer.spill_val.push(value);
+                    }
+                    buffer.lengths.push(len as u32);
                 }
             });
-        let chunks = std::mem::take(&mut self.chunks);
-        self.gather(&chunks[..count]);
-        self.chunks = chunks;
+        self.close_up(count);
     }
 
-    /// Replaces the rows by those of `chunks`, in order.
-    fn gather(&mut self, chunks: &[RowChunk]) {
+    /// Closes up the regions `assemble` wrote (the spills of any that overflowed after them),
+    /// sets the row starts, and sizes each region for the next assembly.
+    fn close_up(&mut self, count: usize) {
+        let chunks = &mut self.chunks[..count];
+        self.row_start.clear();
+        self.row_start.push(0);
+        let mut total = 0u32;
+        for &l in chunks.iter().flat_map(|c| &c.lengths) {
+            total += l;
+            self.row_start.push(total);
+        }
+        let next_regions = |c: &RowChunk| {
+            let n = c.used + c.spill_col.len();
+            n + n / buffers::HEADROOM + 16
+        };
+        if chunks.iter().all(|c| c.spill_col.is_empty()) {
+            // Each region moves down onto the end of the one before (never past its own start).
+            let (mut to, mut from) = (0, 0);
+            for c in chunks.iter_mut() {
+                self.col.copy_within(from..from + c.used, to);
+                self.val.copy_within(from..from + c.used, to);
+                (to, from) = (to + c.used, from + c.region);
+                c.region = next_regions(c);
+            }
+            self.col.truncate(to);
+            self.val.truncate(to);
+        } else {
+            // A spill would land on the next region before it has moved: copy afresh (the first
+            // assembly, or a chunk that grew by more than the headroom).
+            let room: usize = chunks.iter().map(next_regions).sum();
+            let (mut col, mut val) = (Vec::with_capacity(room), Vec::with_capacity(room));
+            let mut from = 0;
+            for c in chunks.iter_mut() {
+                col.extend_from_slice(&self.col[from..from + c.used]);
+                val.extend_from_slice(&self.val[from..from + c.used]);
+                col.extend_from_slice(&c.spill_col);
+                val.extend_from_slice(&c.spill_val);
+                from += c.region;
+                c.region = next_regions(c);
+                (c.spill_col, c.spill_val) = (Vec::new(), Vec::new());
+            }
+            (self.col, self.val) = (col, val);
+        }
+        debug_assert_eq!(self.col.len(), total as usize);
+    }
+
+    /// Replaces the rows by those of `pieces`, in order.
+    fn gather(&mut self, pieces: &[RowPiece]) {
         self.row_start.clear();
         self.row_start.push(0);
         self.col.clear();
         self.val.clear();
         let mut total = 0u32;
-        for chunk in chunks {
-            for &l in &chunk.lengths {
+        for piece in pieces {
+            for &l in &piece.lengths {
                 total += l;
                 self.row_start.push(total);
             }
-            self.col.extend_from_slice(&chunk.col);
-            self.val.extend_from_slice(&chunk.val);
+            self.col.extend_from_slice(&piece.col);
+            self.val.extend_from_slice(&piece.val);
         }
     }
 
@@ -239,11 +313,11 @@ impl CsrMatrix {
     {
         let chunks = (8 * rayon::current_num_threads()).min(rows.max(1));
         let chunk = rows.div_ceil(chunks).max(1);
-        let pieces: Vec<RowChunk> = (0..rows.div_ceil(chunk))
+        let pieces: Vec<RowPiece> = (0..rows.div_ceil(chunk))
             .into_par_iter()
             .map(|c| {
                 let mut acc = RowAccumulator::new(cols);
-                let mut piece = RowChunk::default();
+                let mut piece = RowPiece::default();
                 for r in c * chunk..((c + 1) * chunk).min(rows) {
                     build_row(r, &mut acc);
                     let before = piece.col.len();
@@ -300,6 +374,21 @@ fn sort_nearly_sorted(e: &mut [(u32, f64)]) {
             return;
         }
     }
+}
+
+/// Sums the entries of equal column that follow each other in `e` (a sorted row), in order,
+/// into the first of them, moving the sums to the front; returns how many there are.
+fn sum_repeats(e: &mut [(u32, f64)]) -> usize {
+    let mut len = 0;
+    for k in 0..e.len() {
+        if len > 0 && e[len - 1].0 == e[k].0 {
+            e[len - 1].1 += e[k].1;
+        } else {
+            e[len] = e[k];
+            len += 1;
+        }
+    }
+    len
 }
 
 /// One row under construction: a dense accumulator over the columns with the list of those
@@ -385,6 +474,51 @@ mod tests {
                 assert!(cols.windows(2).all(|w| w[0] < w[1]), "row {r}: {cols:?}");
                 assert_eq!(rhs[r], r as f64);
             }
+        }
+    }
+
+    #[test]
+    fn reassembly_in_place_survives_rows_that_grow_past_their_regions() {
+        let mut m = CsrMatrix::default();
+        let mut rhs: Vec<f64> = Vec::new();
+        let mut largest = 0;
+        // The same matrix again (written in place), wider rows (spilled), fewer rows.
+        for (rows, width) in [
+            (3000, 2),
+            (3000, 2),
+            (3000, 6),
+            (3000, 6),
+            (3000, 5),
+            (700, 3),
+        ] {
+            // Row r: 1 at (r + m) mod rows for m < width, each pushed twice, backwards.
+            m.assemble(rows, &mut rhs, |r, e| {
+                for m in (0..width).rev() {
+                    let c = ((r + m) % rows) as u32;
+                    e.push((c, 0.5));
+                    e.push((c, 0.5));
+                }
+                -(r as f64)
+            });
+            assert_eq!((m.rows(), m.nnz()), (rows, width * rows));
+            let x: Vec<f64> = (0..rows).map(|k| k as f64).collect();
+            let mut y = vec![0.0; rows];
+            m.mul(&x, &mut y);
+            for r in 0..rows {
+                let expected: usize = (0..width).map(|m| (r + m) % rows).sum();
+                assert_eq!(y[r], expected as f64, "rows {rows}, width {width}, row {r}");
+                let cols = &m.col[m.row_start[r] as usize..m.row_start[r + 1] as usize];
+                assert!(cols.windows(2).all(|w| w[0] < w[1]), "row {r}: {cols:?}");
+                assert_eq!(rhs[r], -(r as f64));
+            }
+            // No more room than the headroom and the regions' margins beside the largest matrix
+            // so far (a matrix a little smaller keeps the allocation).
+            largest = largest.max(width * rows);
+            assert!(
+                m.col.capacity() <= largest * 5 / 4 + 16 * 64,
+                "{}",
+                m.col.capacity()
+            );
         }
     }
 
