@@ -9,7 +9,13 @@ pub const HEADROOM: usize = 8;
 /// Sets `v` to `len` elements (new ones `fill`), reallocating to `len` plus an eighth when it
 /// must grow, and giving memory back when it holds more than twice what is needed.
 pub fn resize_with_headroom<T: Clone>(v: &mut Vec<T>, len: usize, fill: T) {
-    let room = len + len / HEADROOM;
+    resize_within(v, len, len + len / HEADROOM, fill);
+}
+
+/// Sets `v` to `len` elements (new ones `fill`), reallocating to `room` (at least `len`) when
+/// it must grow, and giving memory back when it holds more than twice `room`.
+pub fn resize_within<T: Clone>(v: &mut Vec<T>, len: usize, room: usize, fill: T) {
+    let room = room.max(len);
     if v.capacity() < len {
         v.reserve_exact(room - v.len());
     } else if v.capacity() > 2 * room {

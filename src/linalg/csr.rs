@@ -21,7 +21,9 @@ pub struct CsrMatrix {
 struct RowChunk {
     /// Entries of each row.
     lengths: Vec<u32>,
-    /// Size of the region: the chunk's entries at its last assembly plus `HEADROOM`.
+    /// Size of the region: the chunk's entries at its last assembly plus `HEADROOM`, shrinking
+    /// by at most a sixteenth an assembly, so that one matrix assembled for two systems in turn
+    /// (k and ε, whose wall rows differ) writes in place for both.
     region: usize,
     /// Entries written into the region.
     used: usize,
@@ -152,10 +154,21 @@ impl CsrMatrix {
             .div_ceil(8 * rayon::current_num_threads())
             .clamp(256, usize::MAX);
         let count = rows.div_ceil(chunk);
+        // A chunk new to this assembly, and the last one (which gains the rows a growing
+        // matrix adds), get room for a full chunk of the last matrix's mean row.
+        let mean_row = self.nnz().div_ceil(self.rows().max(1));
+        let full = chunk * mean_row + chunk * mean_row / buffers::HEADROOM;
+        let first_new = self.chunks.len().min(count);
         self.chunks.resize_with(count, Default::default);
+        for (c, buffer) in self.chunks.iter_mut().enumerate() {
+            if c >= first_new || c + 1 == count {
+                buffer.region = buffer.region.max(full);
+            }
+        }
         let total: usize = self.chunks[..count].iter().map(|c| c.region).sum();
-        buffers::resize_with_headroom(&mut self.col, total, 0);
-        buffers::resize_with_headroom(&mut self.val, total, 0.0);
+        // The regions carry the headroom already.
+        buffers::resize_within(&mut self.col, total, total, 0);
+        buffers::resize_within(&mut self.val, total, total, 0.0);
         rhs.clear();
         rhs.resize(rows, R::default());
         let mut regions = Vec::with_capacity(count);
@@ -213,7 +226,7 @@ impl CsrMatrix {
         }
         let next_regions = |c: &RowChunk| {
             let n = c.used + c.spill_col.len();
-            n + n / buffers::HEADROOM + 16
+            (n + n / buffers::HEADROOM + 16).max(c.region - c.region / 16)
         };
         if chunks.iter().all(|c| c.spill_col.is_empty()) {
             // Each region moves down onto the end of the one before (never past its own start).
