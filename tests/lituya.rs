@@ -68,6 +68,29 @@ fn probes_measure_crest_layer_and_motion() {
         "diagonal {diagonal}"
     );
 
+    // A layer whose two columns beside the line have moved 0.3 dx off it over two rows is still
+    // one layer 0.2 m thick (dx = 0.05 m): the line at x = 2.25 runs between the columns at
+    // 2.225 and 2.275, which now leave it a gap of 3 dx within dx/2; the band catches them.
+    let mut shifted = s.clone();
+    let dx = shifted.settings.dx;
+    let p = &mut shifted.particles;
+    for i in 0..p.len() {
+        let r = p.position[i];
+        let offset = r[0] - 2.25;
+        if p.phase[i] == slide
+            && (offset.abs() - 0.5 * dx).abs() < 1e-9
+            && r[1] > 0.05
+            && r[1] < 0.15
+        {
+            p.position[i][0] += 0.3 * dx * offset.signum();
+        }
+    }
+    let (normal, _) = layer_thickness(&shifted, slide, Vector([2.25, 0.0]), Vector([0.0, 1.0]));
+    assert!(
+        (normal - 0.2).abs() < 1e-9,
+        "{normal}: a lattice disorder cut the layer"
+    );
+
     let m = body_motion(&s, slide).unwrap();
     assert!((m.front_x - 2.475).abs() < 1e-9);
     assert!((m.front_speed - 2.0).abs() < 1e-12 && (m.centroid_speed - 2.0).abs() < 1e-12);

@@ -110,9 +110,16 @@ pub fn highest_connected(s: &State<2>, phase: u16, x_start: f64, x_end: f64) -> 
 /// one layer.
 pub const LAYER_GAP: f64 = 2.0;
 
+/// Half-width of the band around a probe line whose particles count as on it, in dx. Within
+/// dx/2 a lattice at 45° still puts a particle every √2 dx along the line, but a disordered
+/// layer leaves gaps of more than `LAYER_GAP` dx in so narrow a band while the layer is whole
+/// (the Lituya slide's normal thickness at x = −67 m fell from 82 to 11 m for one sample while
+/// its vertical one stayed at 131 m); a band of ±dx holds twice the particles.
+pub const LAYER_BAND: f64 = 1.0;
+
 /// Thickness of a material's layer on a slope at `point`: along `normal` (unit, out of the
-/// slope) and vertically. Along each line, the particles within dx/2 of it are taken outward
-/// from the slope while no gap exceeds `LAYER_GAP` dx (splash above the layer does not count);
+/// slope) and vertically. Along each line, the particles within `LAYER_BAND` dx of it are taken
+/// outward from the slope while no gap exceeds `LAYER_GAP` dx (splash above the layer does not count);
 /// the thickness is the last one's distance plus dx/2, or 0 when no particle lies within
 /// `LAYER_GAP` dx of the slope.
 pub fn layer_thickness(
@@ -128,7 +135,7 @@ pub fn layer_thickness(
             .filter_map(|i| {
                 let d = p.position[i] - point;
                 let a = d.dot(&n);
-                ((d - n * a).norm() <= 0.5 * dx && a > 0.0).then_some(a)
+                ((d - n * a).norm() <= LAYER_BAND * dx && a > 0.0).then_some(a)
             })
             .collect();
         along.sort_by(f64::total_cmp);
