@@ -1,5 +1,5 @@
 //! Neighbour search: a uniform cell grid (cells at least the kernel support plus a 1 % skin)
-//! with a parallel counting sort, and a CSR pair list holding, for every pair, the displacement
+//! with a parallel counting sort (each task over its own span of cells), and a CSR pair list holding, for every pair, the displacement
 //! and the kernel values. Every kernel sum of a step reads this list; periodic wrapping is
 //! resolved once, here. Within a step the list at rⁿ⁺¹ is refreshed from the pairs the scan at
 //! r* kept, without a second scan of the cells.
@@ -116,6 +116,8 @@ pub struct Neighbours<const D: usize> {
     cells: [usize; D],
     cell_size: Vector<D>,
     cell_of: Vec<u32>,
+    /// Per task of the counting sort, the counters of its span of cells.
+    spans: Vec<CellSpan>,
     /// Particle indices sorted by cell.
     sorted: Vec<u32>,
     /// Start of each cell in `sorted` (length cells + 1).
@@ -133,6 +135,13 @@ pub struct Neighbours<const D: usize> {
 }
 
 const CHUNKS_PER_THREAD: usize = 4;
+
+/// The cells from `first` on that one task of the counting sort counts (then offsets) over.
+#[derive(Debug, Default)]
+struct CellSpan {
+    first: u32,
+    counts: Vec<u32>,
+}
 
 /// Particles per task of the pair build: small enough to balance two threads on 10⁴ particles.
 const PAIR_CHUNK: usize = 256;
@@ -182,6 +191,7 @@ impl<const D: usize> Neighbours<D> {
             cells,
             cell_size,
             cell_of: Vec::new(),
+            spans: Vec::new(),
             sorted: Vec::new(),
             cell_start: Vec::new(),
             pairs: PairList::default(),
@@ -295,40 +305,62 @@ impl<const D: usize> Neighbours<D> {
         }
     }
 
+    /// Parallel counting sort of the particles by cell, stable. Each task counts its chunk of
+    /// particles over the chunk's own span of cells: the particles are kept in cell order, so
+    /// the spans barely overlap and their counters number about the cells, where a histogram of
+    /// the whole grid per task (8 × 3.6 × 10⁶ counters in the 10⁶-particle dam break's tall
+    /// domain) was zeroed and summed at every rebuild.
     fn counting_sort(&mut self, positions: &[Vector<D>]) {
         let n = positions.len();
         let ncells = self.cell_count();
-        self.cell_of.resize(n, 0);
+        let mut cell_of = std::mem::take(&mut self.cell_of);
+        cell_of.resize(n, 0);
         let this = &*self;
-        let ids: Vec<u32> = positions
-            .par_iter()
-            .map(|p| this.linear(&this.cell_coords(p)) as u32)
-            .collect();
-        self.cell_of = ids;
-
+        cell_of
+            .par_iter_mut()
+            .zip(positions)
+            .for_each(|(id, p)| *id = this.linear(&this.cell_coords(p)) as u32);
         let chunks = (rayon::current_num_threads() * CHUNKS_PER_THREAD).max(1);
         let chunk_len = n.div_ceil(chunks).max(1);
-        let cell_of = &self.cell_of;
-        // Per-chunk histograms, in parallel.
-        let mut hist: Vec<Vec<u32>> = cell_of
+        let mut spans = std::mem::take(&mut self.spans);
+        spans.resize_with(n.div_ceil(chunk_len), Default::default);
+        cell_of
             .par_chunks(chunk_len)
-            .map(|c| {
-                let mut h = vec![0u32; ncells];
-                for &id in c {
-                    h[id as usize] += 1;
+            .zip(spans.par_iter_mut())
+            .for_each(|(ids, span)| {
+                let (low, high) = ids
+                    .iter()
+                    .fold((u32::MAX, 0), |(l, h), &id| (l.min(id), h.max(id)));
+                span.first = low;
+                span.counts.clear();
+                span.counts.resize((high - low + 1) as usize, 0);
+                // The first sort, of particles not yet in cell order, spans the whole grid.
+                buffers::trim(&mut span.counts);
+                for &id in ids {
+                    span.counts[(id - low) as usize] += 1;
                 }
-                h
-            })
-            .collect();
-        // Exclusive prefix over (cell, chunk) so that the sort is stable.
+            });
+        // Exclusive prefix over (cell, chunk), so that the sort is stable: cells in order and,
+        // within a cell, the chunks whose spans hold it in chunk order.
+        let mut by_first: Vec<usize> = (0..spans.len()).collect();
+        by_first.sort_by_key(|&k| spans[k].first);
+        let mut starting = by_first.into_iter().peekable();
+        let mut open: Vec<usize> = Vec::new();
         self.cell_start.clear();
         self.cell_start.resize(ncells + 1, 0);
         let mut running = 0u32;
         for cell in 0..ncells {
             self.cell_start[cell] = running;
-            for h in hist.iter_mut() {
-                let count = h[cell];
-                h[cell] = running;
+            while let Some(k) = starting.next_if(|&k| spans[k].first as usize == cell) {
+                let at = open.partition_point(|&o| o < k);
+                open.insert(at, k);
+            }
+            open.retain(|&k| spans[k].first as usize + spans[k].counts.len() > cell);
+            for &k in &open {
+                let span = &mut spans[k];
+                let slot = &mut span.counts[cell - span.first as usize];
+                let count = *slot;
+                *slot = running;
                 running += count;
             }
         }
@@ -336,18 +368,21 @@ impl<const D: usize> Neighbours<D> {
         self.sorted.resize(n, 0);
         let out = SyncPtr(self.sorted.as_mut_ptr());
         let out = &out;
-        self.cell_of
+        cell_of
             .par_chunks(chunk_len)
-            .zip(hist.par_iter_mut())
+            .zip(spans.par_iter_mut())
             .enumerate()
-            .for_each(|(chunk, (ids, offsets))| {
+            .for_each(|(chunk, (ids, span))| {
                 for (local, &id) in ids.iter().enumerate() {
-                    let slot = offsets[id as usize];
-                    offsets[id as usize] += 1;
+                    let offset = &mut span.counts[(id - span.first) as usize];
+                    let slot = *offset;
+                    *offset += 1;
                     // Safety: each slot is handed out once by the exclusive prefix above.
                     unsafe { out.write(slot as usize, (chunk * chunk_len + local) as u32) };
                 }
             });
+        self.cell_of = cell_of;
+        self.spans = spans;
     }
 
     /// Calls `visit(j)` for every particle in the cells around `p` (each j once), cell by cell
@@ -591,6 +626,37 @@ mod tests {
             let mut sorted = order.to_vec();
             sorted.sort();
             assert_eq!(sorted, (0..pos.len() as u32).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
+    fn cell_order_is_the_stable_sort_by_cell_in_any_starting_order() {
+        let dx = 0.1;
+        let kernel = Quintic::<2>::new(1.3 * dx);
+        let domain = Domain {
+            min: Vector([0.0, 0.0]),
+            max: Vector([4.0, 3.0]),
+            periodic: [false, false],
+        };
+        let mut nb = Neighbours::new(domain, kernel.support()).unwrap();
+        // Scrambled (each task's span of cells is the whole grid), then in the cell order
+        // found (spans barely overlap), with two particles per cell so ties need the stable order.
+        let base = lattice(38, 28, dx);
+        let mut pos: Vec<Vector<2>> = (0..base.len() * 2)
+            .map(|k| base[(k * 7919) % base.len()] + Vector([0.001 * (k % 2) as f64, 0.0]))
+            .collect();
+        for _ in 0..2 {
+            let kinds = vec![Kind::Fluid; pos.len()];
+            nb.rebuild(&pos, &kinds, &kernel).unwrap();
+            let cell = |k: &u32| nb.linear(&nb.cell_coords(&pos[*k as usize]));
+            let mut expected: Vec<u32> = (0..pos.len() as u32).collect();
+            expected.sort_by_key(cell);
+            assert_eq!(nb.cell_order(), &expected[..]);
+            for (c, w) in nb.cell_start.windows(2).enumerate() {
+                let members = &nb.cell_order()[w[0] as usize..w[1] as usize];
+                assert!(members.iter().all(|k| cell(k) == c), "cell {c}");
+            }
+            pos = nb.cell_order().iter().map(|&k| pos[k as usize]).collect();
         }
     }
 
