@@ -1,113 +1,21 @@
 //! Neighbour search: a uniform cell grid (cells at least the kernel support plus a 1 % skin)
-//! with a parallel counting sort (each task over its own span of cells), and a CSR pair list holding, for every pair, the displacement
-//! and the kernel values. Every kernel sum of a step reads this list; periodic wrapping is
-//! resolved once, here. Within a step the list at rⁿ⁺¹ is refreshed from the pairs the scan at
-//! r* kept, without a second scan of the cells.
+//! with a parallel counting sort (each task over its own span of cells), filling the CSR pair
+//! list (`pair_list`) with the displacement and the kernel values of every pair. Every kernel
+//! sum of a step reads this list; periodic wrapping (`domain`) is resolved once, here. Within a
+//! step the list at rⁿ⁺¹ is refreshed from the pairs the scan at r* kept, without a second scan
+//! of the cells.
+
+mod domain;
+mod pair_list;
+
+pub use domain::{Domain, OutsideDomain};
+pub use pair_list::PairList;
 
 use crate::buffers;
 use crate::kernel::Quintic;
 use crate::particles::Kind;
 use crate::vector::Vector;
 use rayon::prelude::*;
-
-/// The box particles live in, with optional periodic axes.
-#[derive(Clone, Copy, Debug)]
-pub struct Domain<const D: usize> {
-    pub min: Vector<D>,
-    pub max: Vector<D>,
-    pub periodic: [bool; D],
-}
-
-impl<const D: usize> Domain<D> {
-    pub fn length(&self) -> Vector<D> {
-        self.max - self.min
-    }
-
-    /// r_a − r_b, by the minimum image along periodic axes.
-    #[inline]
-    pub fn displacement(&self, a: &Vector<D>, b: &Vector<D>) -> Vector<D> {
-        let mut d = *a - *b;
-        for k in 0..D {
-            if self.periodic[k] {
-                let l = self.max[k] - self.min[k];
-                if d[k] > 0.5 * l {
-                    d[k] -= l;
-                } else if d[k] < -0.5 * l {
-                    d[k] += l;
-                }
-            }
-        }
-        d
-    }
-
-    /// Maps a position back into the box along periodic axes.
-    #[inline]
-    pub fn wrap(&self, p: &mut Vector<D>) {
-        for k in 0..D {
-            if self.periodic[k] {
-                let l = self.max[k] - self.min[k];
-                while p[k] < self.min[k] {
-                    p[k] += l;
-                }
-                while p[k] >= self.max[k] {
-                    p[k] -= l;
-                }
-            }
-        }
-    }
-
-    pub fn contains(&self, p: &Vector<D>) -> bool {
-        (0..D).all(|k| p[k] >= self.min[k] && p[k] <= self.max[k])
-    }
-}
-
-/// A particle outside the domain box (only possible along non-periodic axes).
-#[derive(Debug, Clone, thiserror::Error)]
-#[error("particle {index} at {position:?} is outside the domain box")]
-pub struct OutsideDomain {
-    pub index: usize,
-    pub position: Vec<f64>,
-}
-
-/// Pairs (i, j) with |r_ij| < support, in CSR form: the neighbours of i are
-/// `offsets[i]..offsets[i + 1]`. i itself is not in its own list.
-#[derive(Default, Debug)]
-pub struct PairList<const D: usize> {
-    pub offsets: Vec<u32>,
-    pub neighbour: Vec<u32>,
-    /// r_ij = r_i − r_j (minimum image).
-    pub rij: Vec<Vector<D>>,
-    /// W(r_ij).
-    pub w: Vec<f64>,
-    /// F(r_ij) = (dW/dr)/r, so that ∇_i W_ij = F r_ij.
-    pub f: Vec<f64>,
-}
-
-impl<const D: usize> PairList<D> {
-    #[inline]
-    pub fn range(&self, i: usize) -> std::ops::Range<usize> {
-        self.offsets[i] as usize..self.offsets[i + 1] as usize
-    }
-    pub fn pair_count(&self) -> usize {
-        self.neighbour.len()
-    }
-
-    /// The smallest |r_ij| over pairs whose both particles pass `keep` (∞ if none).
-    pub fn closest(&self, keep: impl Fn(usize) -> bool + Sync) -> f64 {
-        (0..self.offsets.len().saturating_sub(1))
-            .into_par_iter()
-            .with_min_len(1024)
-            .filter(|&i| keep(i))
-            .map(|i| {
-                self.range(i)
-                    .filter(|&k| keep(self.neighbour[k] as usize))
-                    .map(|k| self.rij[k].norm_squared())
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .reduce(|| f64::INFINITY, f64::min)
-            .sqrt()
-    }
-}
 
 /// The cell grid and the pair list, reused between steps to avoid allocation.
 #[derive(Debug)]
