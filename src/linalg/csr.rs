@@ -14,7 +14,7 @@ pub struct CsrMatrix {
 }
 
 /// One chunk of rows under `assemble`. It writes its entries straight into its region of the
-/// matrix's arrays (sized from its last assembly) and only what overflows into `spill`, so that
+/// matrix's arrays (sized from its last assembly) and only what overflows into its spill, so that
 /// the matrix is not held twice: copying from per-chunk buffers kept both, 0.8 KB a particle
 /// beside the matrix's 0.5 KB at 10⁶ particles (docs/performance.md).
 #[derive(Clone, Debug, Default)]
