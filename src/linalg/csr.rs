@@ -232,8 +232,11 @@ impl CsrMatrix {
             // Each region moves down onto the end of the one before (never past its own start).
             let (mut to, mut from) = (0, 0);
             for c in chunks.iter_mut() {
-                self.col.copy_within(from..from + c.used, to);
-                self.val.copy_within(from..from + c.used, to);
+                // The first region, and any after regions that were filled, are in place.
+                if from != to {
+                    self.col.copy_within(from..from + c.used, to);
+                    self.val.copy_within(from..from + c.used, to);
+                }
                 (to, from) = (to + c.used, from + c.region);
                 c.region = next_regions(c);
             }
