@@ -1,7 +1,8 @@
 //! Neighbour search: a uniform cell grid (cells at least the kernel support plus a 1 % skin)
 //! with a parallel counting sort (each task over its own span of cells), filling the CSR pair
-//! list (`pair_list`) with the displacement and the kernel values of every pair. Every kernel
-//! sum of a step reads this list; periodic wrapping (`domain`) is resolved once, here. Within a
+//! list (`pair_list`) with the kernel values of every pair and the positions it was filled at,
+//! from which a pair's minimum-image displacement (`domain`) is recomputed where it is used.
+//! Every kernel sum of a step reads this list. Within a
 //! step the list at rⁿ⁺¹ is refreshed from the pairs the scan at r* kept, without a second scan
 //! of the cells.
 
@@ -102,7 +103,7 @@ impl<const D: usize> Neighbours<D> {
             spans: Vec::new(),
             sorted: Vec::new(),
             cell_start: Vec::new(),
-            pairs: PairList::default(),
+            pairs: PairList::new(domain),
             found: Vec::new(),
             found_counts: Vec::new(),
             counts: Vec::new(),
@@ -404,8 +405,8 @@ impl<const D: usize> Neighbours<D> {
         self.scanned_at.extend_from_slice(positions);
     }
 
-    /// Writes the CSR pair list (r_ij, W, F) from the kept neighbours within the support, whose
-    /// counts `counts` holds.
+    /// Writes the CSR pair list (W, F, and the positions r_ij is taken from) from the kept
+    /// neighbours within the support, whose counts `counts` holds.
     fn fill(&mut self, positions: &[Vector<D>], kernel: &Quintic<D>) {
         let n = positions.len();
         let support2 = kernel.support().powi(2);
@@ -422,14 +423,12 @@ impl<const D: usize> Neighbours<D> {
         let total = running as usize;
         let pairs = &mut self.pairs;
         buffers::resize_with_headroom(&mut pairs.neighbour, total, 0);
-        buffers::resize_with_headroom(&mut pairs.rij, total, Vector::zero());
         buffers::resize_with_headroom(&mut pairs.w, total, 0.0);
         buffers::resize_with_headroom(&mut pairs.f, total, 0.0);
         let nb = SyncPtr(pairs.neighbour.as_mut_ptr());
-        let rij = SyncPtr(pairs.rij.as_mut_ptr());
         let w = SyncPtr(pairs.w.as_mut_ptr());
         let f = SyncPtr(pairs.f.as_mut_ptr());
-        let (nb, rij, w, f) = (&nb, &rij, &w, &f);
+        let (nb, w, f) = (&nb, &w, &f);
         let offsets_ref = &offsets;
         self.found
             .par_iter()
@@ -446,7 +445,6 @@ impl<const D: usize> Neighbours<D> {
                             // Safety: slots offsets[i]..offsets[i+1] belong to particle i alone.
                             unsafe {
                                 nb.write(slot, j);
-                                rij.write(slot, d);
                                 w.write(slot, kernel_w);
                                 f.write(slot, kernel_f);
                             }
@@ -457,6 +455,8 @@ impl<const D: usize> Neighbours<D> {
                 }
             });
         self.pairs.offsets = offsets;
+        self.pairs.filled_at.clear();
+        self.pairs.filled_at.extend_from_slice(positions);
     }
 }
 
@@ -575,7 +575,12 @@ mod tests {
             .map(|i| {
                 let mut v: Vec<(u32, [f64; 4])> = p
                     .range(i)
-                    .map(|k| (p.neighbour[k], [p.rij[k][0], p.rij[k][1], p.w[k], p.f[k]]))
+                    .map(|k| {
+                        (
+                            p.neighbour[k],
+                            [p.rij(i, k)[0], p.rij(i, k)[1], p.w[k], p.f[k]],
+                        )
+                    })
                     .collect();
                 v.sort_by_key(|e| e.0);
                 v

@@ -1,16 +1,20 @@
-//! The pairs within the kernel support, in CSR form, with their displacement and kernel values.
+//! The pairs within the kernel support, in CSR form, with their kernel values; the displacement
+//! of a pair is recomputed from the positions the list was filled at.
 
+use super::domain::Domain;
 use crate::vector::Vector;
 use rayon::prelude::*;
 
 /// Pairs (i, j) with |r_ij| < support, in CSR form: the neighbours of i are
 /// `offsets[i]..offsets[i + 1]`. i itself is not in its own list.
-#[derive(Default, Debug)]
+#[derive(Debug)]
 pub struct PairList<const D: usize> {
     pub offsets: Vec<u32>,
     pub neighbour: Vec<u32>,
-    /// r_ij = r_i − r_j (minimum image).
-    pub rij: Vec<Vector<D>>,
+    /// The positions the pairs were found at, for r_ij: one vector a particle instead of one a
+    /// pair (16 of the 36 bytes a pair took in 2D), and the positions may move on in the step.
+    pub(super) filled_at: Vec<Vector<D>>,
+    pub(super) domain: Domain<D>,
     /// W(r_ij).
     pub w: Vec<f64>,
     /// F(r_ij) = (dW/dr)/r, so that ∇_i W_ij = F r_ij.
@@ -18,6 +22,26 @@ pub struct PairList<const D: usize> {
 }
 
 impl<const D: usize> PairList<D> {
+    pub fn new(domain: Domain<D>) -> Self {
+        PairList {
+            offsets: Vec::new(),
+            neighbour: Vec::new(),
+            filled_at: Vec::new(),
+            domain,
+            w: Vec::new(),
+            f: Vec::new(),
+        }
+    }
+
+    /// r_ij = r_i − r_j (minimum image) of pair slot k of particle i, at the positions the
+    /// list was filled at: the value the fill computed, bit for bit.
+    #[inline]
+    pub fn rij(&self, i: usize, k: usize) -> Vector<D> {
+        let j = self.neighbour[k] as usize;
+        self.domain
+            .displacement(&self.filled_at[i], &self.filled_at[j])
+    }
+
     #[inline]
     pub fn range(&self, i: usize) -> std::ops::Range<usize> {
         self.offsets[i] as usize..self.offsets[i + 1] as usize
@@ -35,7 +59,7 @@ impl<const D: usize> PairList<D> {
             .map(|i| {
                 self.range(i)
                     .filter(|&k| keep(self.neighbour[k] as usize))
-                    .map(|k| self.rij[k].norm_squared())
+                    .map(|k| self.rij(i, k).norm_squared())
                     .fold(f64::INFINITY, f64::min)
             })
             .reduce(|| f64::INFINITY, f64::min)

@@ -41,7 +41,7 @@ pub fn divergence_of_position<const D: usize>(
         for k in pairs.range(i) {
             let j = pairs.neighbour[k] as usize;
             if fills(p, j) {
-                s -= p.volume[j] * pairs.f[k] * pairs.rij[k].norm_squared();
+                s -= p.volume[j] * pairs.f[k] * pairs.rij(i, k).norm_squared();
             }
         }
         *div = s;
@@ -62,7 +62,7 @@ pub fn detect<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, thresho
             let front = p.wall_point[i] - p.position[i] + p.wall_normal[i] * (0.5 * dx);
             !pairs.range(i).any(|k| {
                 p.kind[pairs.neighbour[k] as usize] == Kind::Fluid
-                    && (-pairs.rij[k] - front).norm_squared() < wet_distance2
+                    && (-pairs.rij(i, k) - front).norm_squared() < wet_distance2
             })
         })
         .collect();
@@ -100,7 +100,7 @@ pub fn outward_normal<const D: usize>(
     let mut n = Vector::zero();
     for k in pairs.range(i) {
         let j = pairs.neighbour[k] as usize;
-        n -= pairs.rij[k] * (p.volume[j] * pairs.f[k]);
+        n -= pairs.rij(i, k) * (p.volume[j] * pairs.f[k]);
     }
     n.normalized_or_zero()
 }

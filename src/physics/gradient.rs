@@ -33,7 +33,7 @@ pub fn correction_matrices<const D: usize>(
             if !fills(p, j) {
                 continue;
             }
-            let r = pairs.rij[k];
+            let r = pairs.rij(i, k);
             // r_ji ⊗ ∇_i W_ij = −F r_ij ⊗ r_ij
             m = m.add(&r.outer(&r).scale(-p.volume[j] * pairs.f[k]));
         }
@@ -47,8 +47,13 @@ pub fn correction_matrices<const D: usize>(
 
 /// Corrected kernel gradient L_i ∇_i W_ij for pair slot k of particle i.
 #[inline]
-pub fn corrected_grad<const D: usize>(l: &Matrix<D>, pairs: &PairList<D>, k: usize) -> Vector<D> {
-    l.mul_vec(&(pairs.rij[k] * pairs.f[k]))
+pub fn corrected_grad<const D: usize>(
+    l: &Matrix<D>,
+    pairs: &PairList<D>,
+    i: usize,
+    k: usize,
+) -> Vector<D> {
+    l.mul_vec(&(pairs.rij(i, k) * pairs.f[k]))
 }
 
 /// ∇v for a vector field: out[i][a][b] = ∂v_a/∂x_b, using `value_of(j)` for neighbour values.
@@ -72,7 +77,7 @@ pub fn vector_gradient<const D: usize>(
                 continue;
             }
             let dv = value_of(i, j) - vi;
-            let gw = corrected_grad(&correction[i], pairs, k);
+            let gw = corrected_grad(&correction[i], pairs, i, k);
             *g = g.add(&dv.outer(&gw).scale(p.volume[j]));
         }
     });
@@ -94,7 +99,7 @@ pub fn scalar_gradient<const D: usize>(
     for k in pairs.range(i) {
         let j = pairs.neighbour[k] as usize;
         if let Some(fj) = value_of(j).filter(|_| fills(p, j)) {
-            g += corrected_grad(&correction[i], pairs, k) * (p.volume[j] * (fj - fi));
+            g += corrected_grad(&correction[i], pairs, i, k) * (p.volume[j] * (fj - fi));
         }
     }
     g

@@ -106,7 +106,7 @@ pub fn smooth<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
                 for k in pairs.range(i) {
                     let j = pairs.neighbour[k] as usize;
                     if p.kind[j] == Kind::Fluid {
-                        g += pairs.rij[k]
+                        g += pairs.rij(i, k)
                             * (p.volume[j]
                                 * (p.smoothed_density[j] - p.smoothed_density[i])
                                 * pairs.f[k]);

@@ -238,11 +238,11 @@ fn wall_row<const D: usize>(
             let path = match mode {
                 // Density at the midpoint of the path from f to the wall, from f's ρ̃ and ∇ρ̃.
                 InterfaceDensity::Smoothed => {
-                    p.smoothed_density[f] + 0.5 * p.density_gradient[f].dot(&pairs.rij[k])
+                    p.smoothed_density[f] + 0.5 * p.density_gradient[f].dot(&pairs.rij(w, k))
                 }
                 InterfaceDensity::Sharp => interface::sharp_path_density(p, f, w),
             };
-            offset += pairs.rij[k] * (weight * path / rho_wall);
+            offset += pairs.rij(w, k) * (weight * path / rho_wall);
         }
     }
     wall_gradient[w].dot(&offset)
@@ -256,11 +256,12 @@ fn wall_row<const D: usize>(
 fn density_free_laplacian<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
+    i: usize,
     j: usize,
     k: usize,
     eta2: f64,
 ) -> f64 {
-    let r2 = pairs.rij[k].norm_squared();
+    let r2 = pairs.rij(i, k).norm_squared();
     -p.volume[j] * 2.0 * pairs.f[k] * r2 / (r2 + eta2)
 }
 
@@ -286,7 +287,7 @@ fn divergence<const D: usize>(
         }
         for k in pairs.range(i) {
             let j = pairs.neighbour[k] as usize;
-            let g = corrected_grad(&l[i], pairs, k);
+            let g = corrected_grad(&l[i], pairs, i, k);
             if p.kind[j] == Kind::Fluid {
                 *d += p.volume[j] * (u[j] - u[i]).dot(&g);
             } else if fills(p, j) {
@@ -430,7 +431,7 @@ impl<const D: usize> Ppe<D> {
                 if !fills(p, j) {
                     continue;
                 }
-                moment += pairs.rij[k] * density_free_laplacian(p, pairs, j, k, eta2);
+                moment += pairs.rij(i, k) * density_free_laplacian(p, pairs, i, j, k, eta2);
             }
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
@@ -443,8 +444,8 @@ impl<const D: usize> Ppe<D> {
                 // a hydrostatic field is a discrete solution up to the free surface. B_i
                 // vanishes in a full support, so at a density interface in the bulk the rows
                 // keep the flux form ∇·(∇p/ρ).
-                let a = (density_free_laplacian(p, pairs, j, k, eta2)
-                    + p.volume[j] * moment.dot(&corrected_grad(&l[i], pairs, k)))
+                let a = (density_free_laplacian(p, pairs, i, j, k, eta2)
+                    + p.volume[j] * moment.dot(&corrected_grad(&l[i], pairs, i, k)))
                     / pair_density(p, pairs, mode, i, k);
                 let (col, offset) = if p.kind[j] == Kind::Dummy {
                     let w = p.wall_owner[j] as usize;

@@ -48,12 +48,12 @@ pub(crate) fn pair_density<const D: usize>(
     if p.kind[j] != Kind::Fluid {
         // A wall stands in for the fluid beside i: the density halfway along the path, from
         // i's ρ̃ and ∇ρ̃ (ρ̃_i itself inside one phase).
-        let path = rho_i - 0.5 * p.density_gradient[i].dot(&pairs.rij[k]);
+        let path = rho_i - 0.5 * p.density_gradient[i].dot(&pairs.rij(i, k));
         return path.clamp(0.5 * rho_i, 2.0 * rho_i);
     }
     let rho_j = p.smoothed_density[j];
     let path = 0.5 * (rho_i + rho_j)
-        - (p.density_gradient[i] - p.density_gradient[j]).dot(&pairs.rij[k]) / 12.0;
+        - (p.density_gradient[i] - p.density_gradient[j]).dot(&pairs.rij(i, k)) / 12.0;
     path.clamp(rho_i.min(rho_j), rho_i.max(rho_j))
 }
 
@@ -115,7 +115,7 @@ pub fn pressure_gradient<const D: usize>(
         if !fills(p, j) {
             continue;
         }
-        g += corrected_grad(&l[i], pairs, k)
+        g += corrected_grad(&l[i], pairs, i, k)
             * (p.volume[j] * (p.pressure[j] - pi) / pair_density(p, pairs, mode, i, k));
     }
     g

@@ -119,7 +119,7 @@ fn fit<const D: usize>(
         if !fills(p, j) {
             continue;
         }
-        let r: Vector<D> = pairs.rij[k];
+        let r: Vector<D> = pairs.rij(i, k);
         // r_ij = r_i − r_j; the neighbours level with i belong to both halves.
         if half.is_some_and(|n| r.dot(&n) > 1e-9 * r.norm()) {
             continue;

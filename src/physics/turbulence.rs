@@ -228,7 +228,7 @@ fn sources_of<const D: usize>(
         if p.kind[j] == Kind::Fluid || walls::condition_for(s, i, j) != WallCondition::LogLaw {
             continue;
         }
-        let r = pairs.rij[q];
+        let r = pairs.rij(i, q);
         wall_gradient += r * (pairs.f[q] * p.volume[j]);
         if p.kind[j] == Kind::Wall {
             let n = p.wall_normal[j];
@@ -390,7 +390,7 @@ impl<const D: usize> Solve<D> {
                         if !turbulent[j] {
                             continue;
                         }
-                        let r2 = pairs.rij[q].norm_squared();
+                        let r2 = pairs.rij(i, q).norm_squared();
                         let shape = -pairs.f[q] * r2 / (r2 + eta2) * volume[j];
                         let gamma = nu
                             + laminar_nu[j]

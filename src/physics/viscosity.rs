@@ -71,7 +71,7 @@ fn morris_couplings<const D: usize>(
     let (mu_i, rho_i) = (p.viscosity[i], p.smoothed_density[i]);
     for k in pairs.range(i) {
         let j = pairs.neighbour[k] as usize;
-        let r2 = pairs.rij[k].norm_squared();
+        let r2 = pairs.rij(i, k).norm_squared();
         // −(r·∇W)/(r² + η²) ≥ 0
         let shape = -pairs.f[k] * r2 / (r2 + eta2);
         match p.kind[j] {
@@ -84,7 +84,7 @@ fn morris_couplings<const D: usize>(
                 if walls::condition_for(s, i, j) != WallCondition::NoSlip {
                     continue;
                 }
-                let beta = walls::no_slip_factor(p, j, pairs.rij[k]);
+                let beta = walls::no_slip_factor(p, j, pairs.rij(i, k));
                 let c = p.volume[j] * 2.0 * mu_i / rho_i * shape * beta;
                 visit(Coupling::Wall {
                     c,
@@ -150,7 +150,7 @@ fn stress_divergence<const D: usize>(
             } else {
                 rho_i
             };
-        a += tau_i.add(&tau_j).mul_vec(&(pairs.rij[k] * pairs.f[k])) * mass;
+        a += tau_i.add(&tau_j).mul_vec(&(pairs.rij(i, k) * pairs.f[k])) * mass;
     }
     a
 }

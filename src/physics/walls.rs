@@ -144,7 +144,7 @@ pub fn block_penetration<const D: usize>(
         }
         let n = p.wall_normal[j];
         // Distance of i from the wall surface through j's surface point.
-        let d = (pairs.rij[k] + (p.position[j] - p.wall_point[j])).dot(&n);
+        let d = (pairs.rij(i, k) + (p.position[j] - p.wall_point[j])).dot(&n);
         if d < limit {
             let wall = if relative_to_wall {
                 s.wall_velocity(p.wall_body[j])

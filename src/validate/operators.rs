@@ -74,7 +74,7 @@ pub fn run(fast: bool) -> Result<Report> {
             .range(centre)
             .map(|k| {
                 let j = pairs.neighbour[k] as usize;
-                let r2 = pairs.rij[k].norm_squared();
+                let r2 = pairs.rij(centre, k).norm_squared();
                 2.0 * (f(&p.position[centre]) - f(&p.position[j])) * pairs.f[k] * r2 / (r2 + eta2)
             })
             .sum::<f64>()
@@ -97,7 +97,7 @@ pub fn run(fast: bool) -> Result<Report> {
         .map(|k| {
             (p.position[pairs.neighbour[k] as usize][0] - p.position[centre][0])
                 * pairs.f[k]
-                * pairs.rij[k][0]
+                * pairs.rij(centre, k)[0]
         })
         .sum();
     relative(&mut r, "grad x, difference form", raw, 1.0006);
@@ -105,9 +105,9 @@ pub fn run(fast: bool) -> Result<Report> {
     gradient::correction_matrices(&p, pairs, true, &mut l);
     let g_top = gradient::scalar_gradient(&p, pairs, &l, |j| Some(p.position[j][0]), top(0));
     relative(&mut r, "grad x, corrected, at the surface", g_top[0], 1.0);
-    let grad_c: Vector<2> = pairs
-        .range(top(0))
-        .fold(Vector::zero(), |acc, k| acc + pairs.rij[k] * pairs.f[k]);
+    let grad_c: Vector<2> = pairs.range(top(0)).fold(Vector::zero(), |acc, k| {
+        acc + pairs.rij(top(0), k) * pairs.f[k]
+    });
     relative(
         &mut r,
         "|grad C| h at the surface",
