@@ -15,6 +15,9 @@ pub struct PairList<const D: usize> {
     /// pair (16 of the 36 bytes a pair took in 2D), and the positions may move on in the step.
     pub(super) filled_at: Vec<Vector<D>>,
     pub(super) domain: Domain<D>,
+    /// Whether any axis is periodic: else r_ij is a plain difference (the minimum image's
+    /// checks, at every use of every pair, cost more than the difference itself).
+    periodic: bool,
     /// W(r_ij).
     pub w: Vec<f64>,
     /// F(r_ij) = (dW/dr)/r, so that ∇_i W_ij = F r_ij.
@@ -28,6 +31,7 @@ impl<const D: usize> PairList<D> {
             neighbour: Vec::new(),
             filled_at: Vec::new(),
             domain,
+            periodic: domain.periodic.iter().any(|&p| p),
             w: Vec::new(),
             f: Vec::new(),
         }
@@ -35,11 +39,15 @@ impl<const D: usize> PairList<D> {
 
     /// r_ij = r_i − r_j (minimum image) of pair slot k of particle i, at the positions the
     /// list was filled at: the value the fill computed, bit for bit.
-    #[inline]
+    #[inline(always)]
     pub fn rij(&self, i: usize, k: usize) -> Vector<D> {
         let j = self.neighbour[k] as usize;
-        self.domain
-            .displacement(&self.filled_at[i], &self.filled_at[j])
+        let (a, b) = (&self.filled_at[i], &self.filled_at[j]);
+        if self.periodic {
+            self.domain.displacement(a, b)
+        } else {
+            *a - *b
+        }
     }
 
     #[inline]

@@ -46,7 +46,7 @@ pub fn correction_matrices<const D: usize>(
 }
 
 /// Corrected kernel gradient L_i ∇_i W_ij for pair slot k of particle i.
-#[inline]
+#[inline(always)]
 pub fn corrected_grad<const D: usize>(
     l: &Matrix<D>,
     pairs: &PairList<D>,

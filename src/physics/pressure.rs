@@ -252,7 +252,7 @@ fn wall_row<const D: usize>(
 /// the pair density ρ_ij, sign flipped so that the matrix has a positive diagonal. Divided by
 /// ρ_ij (`pair_density`) it is the paper's m_j 8/(ρ_i+ρ_j)² for one phase; across phases the
 /// pair density matches the pressure gradient's.
-#[inline]
+#[inline(always)]
 fn density_free_laplacian<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
