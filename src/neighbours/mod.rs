@@ -530,6 +530,19 @@ mod tests {
                 got.sort();
                 assert_eq!(&got, expected, "particle {i}, periodic {periodic:?}");
             }
+            // r_ij is the minimum image at the positions of the fill, F its kernel factor; the
+            // pairs across a periodic boundary are among them.
+            let mut across = 0;
+            for i in 0..pos.len() {
+                for k in nb.pairs.range(i) {
+                    let j = nb.pairs.neighbour[k] as usize;
+                    let r = nb.pairs.rij(i, k);
+                    assert_eq!(r, domain.displacement(&pos[i], &pos[j]));
+                    assert_eq!(nb.pairs.f[k], kernel.f(r.norm()));
+                    across += usize::from(r != pos[i] - pos[j]);
+                }
+            }
+            assert_eq!(across > 0, periodic.contains(&true), "{periodic:?}");
             let order = nb.cell_order();
             let mut sorted = order.to_vec();
             sorted.sort();
