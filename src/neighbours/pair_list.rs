@@ -14,7 +14,7 @@ pub struct PairList<const D: usize> {
     /// The positions the pairs were found at, for r_ij: one vector a particle instead of one a
     /// pair (16 of the 36 bytes a pair took in 2D), and the positions may move on in the step.
     pub(super) filled_at: Vec<Vector<D>>,
-    pub(super) domain: Domain<D>,
+    domain: Domain<D>,
     /// Whether any axis is periodic: else r_ij is a plain difference (the minimum image's
     /// checks, at every use of every pair, cost more than the difference itself).
     periodic: bool,
