@@ -137,6 +137,9 @@ pub struct Settings {
     pub gradient_reference: crate::physics::pressure_gradient::GradientReference,
     /// Floor of the time over which that source closes its error, s (0: the step).
     pub density_relaxation_time: f64,
+    /// Time over which the projection removes the divergence uⁿ carries into the step, s (0:
+    /// at once).
+    pub divergence_relaxation_time: f64,
     /// Above this speed a fluid particle inside the fluid is reset (`physics::runaways`; 0: off).
     pub runaway_speed: f64,
     /// Kernel-gradient correction L_i on (see `physics::gradient`).
@@ -212,7 +215,11 @@ impl<const D: usize> State<D> {
     }
     /// Wall velocity as a D-vector (walls are defined in the x–z plane), at `wall_clock`.
     pub fn wall_velocity(&self, body: u16) -> Vector<D> {
-        let v = self.walls[body as usize].motion.velocity(self.wall_clock);
+        self.wall_velocity_at(body, self.wall_clock)
+    }
+    /// Wall velocity at time `t`.
+    pub fn wall_velocity_at(&self, body: u16, t: f64) -> Vector<D> {
+        let v = self.walls[body as usize].motion.velocity(t);
         Vector::from_fn(|k| if k < 2 { v[k] } else { 0.0 })
     }
 }

@@ -269,6 +269,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         density_relaxation: case.solver.density_relaxation,
         gradient_reference: case.solver.gradient_reference,
         density_relaxation_time: case.solver.density_relaxation_time,
+        divergence_relaxation_time: case.solver.divergence_relaxation_time,
         runaway_speed: case.solver.runaway_speed,
         kernel_correction: case.solver.kernel_correction,
         ppe_preconditioner: case.solver.preconditioner,

@@ -131,6 +131,11 @@ pub struct SolverSettings {
     /// imposes stays bounded as Δt falls (0: every step closes `density_relaxation` of it).
     #[serde(default)]
     pub density_relaxation_time: f64,
+    /// Time over which the projection removes the divergence the velocity uⁿ already has at the
+    /// new positions, s: each step removes the share Δt/τ of it (all of it when Δt ≥ τ), and all
+    /// of the divergence the step itself adds (0: all of it every step, the paper's scheme).
+    #[serde(default)]
+    pub divergence_relaxation_time: f64,
     /// The p_i subtracted in the difference-form pressure gradient: `clipped` to the range
     /// of the neighbours' pressures (default) or `own` (the paper's eq. 9).
     #[serde(default)]
@@ -161,6 +166,7 @@ impl Default for SolverSettings {
             interface_relaxation_time: 0.0,
             density_relaxation: 0.0,
             density_relaxation_time: 0.0,
+            divergence_relaxation_time: 0.0,
             gradient_reference: Default::default(),
             runaway_speed: 0.0,
             kernel_correction: true,

@@ -94,11 +94,13 @@ pub fn check(c: &Case) -> Vec<String> {
             c.solver.density_relaxation
         ));
     }
-    if !(c.solver.density_relaxation_time >= 0.0 && c.solver.density_relaxation_time.is_finite()) {
-        p.push(format!(
-            "solver.density_relaxation_time = {}: must be a time ≥ 0 s",
-            c.solver.density_relaxation_time
-        ));
+    for (key, time) in [
+        ("density_relaxation_time", c.solver.density_relaxation_time),
+        ("divergence_relaxation_time", c.solver.divergence_relaxation_time),
+    ] {
+        if !(time >= 0.0 && time.is_finite()) {
+            p.push(format!("solver.{key} = {time}: must be a time ≥ 0 s"));
+        }
     }
     if c.solver.multigrid_reuse == 0 {
         p.push(

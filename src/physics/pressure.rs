@@ -48,7 +48,8 @@ pub struct Ppe<const D: usize> {
     wall_gradient: Vec<Vector<D>>,
     /// ∇·u* at each particle.
     pub divergence: Vec<f64>,
-    /// ∇·uⁿ⁺¹ after the correction, for `PpeStats::strain_after`.
+    /// ∇·uⁿ⁺¹ after the correction, for `PpeStats::strain_after`; before it, while the PPE is
+    /// assembled with `solver.divergence_relaxation_time`, ∇·uⁿ at the same positions.
     divergence_after: Vec<f64>,
     /// Wall particles with a fluid neighbour (kept to reuse its allocation).
     has_fluid: Vec<bool>,
@@ -356,6 +357,22 @@ impl<const D: usize> Ppe<D> {
         let n = p.len();
         let wall_velocity = |b: u16| s.wall_velocity(b);
         divergence(p, pairs, l, u_star, &wall_velocity, &mut self.divergence);
+        // The share of ∇·uⁿ left for later steps: uⁿ's divergence at the new positions (with
+        // the walls where they were at tⁿ, so that a wall's acceleration within the step is
+        // projected in full) decays over τ instead of being removed at once.
+        let tau = s.settings.divergence_relaxation_time;
+        let kept_share = if tau > dt { 1.0 - dt / tau } else { 0.0 };
+        if kept_share > 0.0 {
+            let wall_velocity_before = |b: u16| s.wall_velocity_at(b, s.time);
+            divergence(
+                p,
+                pairs,
+                l,
+                &p.velocity,
+                &wall_velocity_before,
+                &mut self.divergence_after,
+            );
+        }
         let mut has_fluid = std::mem::take(&mut self.has_fluid);
         wall_pressure_gradient(
             p,
@@ -401,6 +418,7 @@ impl<const D: usize> Ppe<D> {
         let row_of = &self.row_of;
         let wall_gradient = &self.wall_gradient;
         let div_u_star = &self.divergence;
+        let div_u_old = &self.divergence_after;
         let row_kind = &self.row_kind;
         let particle_of_row = &self.particle_of_row;
 
@@ -416,6 +434,9 @@ impl<const D: usize> Ppe<D> {
             }
             let mut diag = 0.0;
             let mut rhs = -div_u_star[i] / dt;
+            if kept_share > 0.0 {
+                rhs += kept_share * div_u_old[i] / dt;
+            }
             if relaxation > 0.0 && p.div_position[i] >= threshold + interior_band {
                 // Density-invariant source (beyond the paper, off by default): drive the kernel
                 // volume fraction Σ V_j W_ij of interior particles back toward 1.
