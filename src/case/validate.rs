@@ -96,7 +96,10 @@ pub fn check(c: &Case) -> Vec<String> {
     }
     for (key, time) in [
         ("density_relaxation_time", c.solver.density_relaxation_time),
-        ("divergence_relaxation_time", c.solver.divergence_relaxation_time),
+        (
+            "divergence_relaxation_time",
+            c.solver.divergence_relaxation_time,
+        ),
     ] {
         if !(time >= 0.0 && time.is_finite()) {
             p.push(format!("solver.{key} = {time}: must be a time ≥ 0 s"));
