@@ -55,3 +55,16 @@ fn the_relaxed_projection_takes_energy_out_of_the_dam_break_whatever_the_step() 
         "without the relaxation the projection no longer adds energy: {at_once:?}"
     );
 }
+
+#[test]
+fn a_negative_relaxation_time_is_refused_by_name() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/dam_break.toml");
+    let sets = ["solver.divergence_relaxation_time=-0.001".to_string()];
+    let message = case::load(&path, &sets)
+        .expect_err("a negative time is refused")
+        .to_string();
+    assert!(
+        message.contains("solver.divergence_relaxation_time"),
+        "{message}"
+    );
+}
