@@ -118,6 +118,8 @@ pub struct Settings {
     pub shifting_cap_dx: f64,
     /// Taylor corrections after the shift limited (`shifting::limit_increment`).
     pub shifting_limit_taylor: bool,
+    /// Whether the shift's Taylor correction is applied to the velocity.
+    pub shifting_velocity_correction: bool,
     /// Anti-clumping term of the concentration gradient: R and exponent n.
     pub shifting_tensile_r: f64,
     pub shifting_tensile_n: i32,

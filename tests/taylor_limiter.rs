@@ -1,16 +1,17 @@
 //! `shifting.limit_taylor`: the Taylor correction after shifting creates no new velocity
 //! extremum, so a particle moving faster than the still cluster it is shifted away from keeps
 //! its speed, where the plain linear correction u + δr·∇u raises it (and, step after step,
-//! can run away).
+//! can run away). Without `shifting.velocity_correction` the velocity is not corrected at all.
 
 mod common;
 
 use isph::physics::{free_surface, gradient, shifting, walls};
 use isph::vector::Vector;
 
-/// Speed after one shift of a 2 m/s particle crowded toward a neighbour in still water.
-fn speed_after_the_shift(limit: bool) -> f64 {
-    let overrides = [format!("shifting.limit_taylor={limit}")];
+/// Speed after one shift of a 2 m/s particle crowded toward a neighbour in still water, with
+/// `shifting.` overrides.
+fn speed_after_the_shift(shifting: &str) -> f64 {
+    let overrides = [format!("shifting.{shifting}")];
     let mut sim = common::still_water("taylor_limiter", None, &overrides);
     let dt = 1e-3;
     let s = &mut sim.state;
@@ -57,13 +58,22 @@ fn speed_after_the_shift(limit: bool) -> f64 {
 
 #[test]
 fn a_fast_particle_beside_still_water_is_not_accelerated_by_a_limited_shift() {
-    let plain = speed_after_the_shift(false);
+    let plain = speed_after_the_shift("limit_taylor=false");
     assert!(
         plain > 2.0 * 1.001,
         "the plain correction speeds it up: {plain} m/s"
     );
-    let limited = speed_after_the_shift(true);
+    let limited = speed_after_the_shift("limit_taylor=true");
     assert!(limited <= 2.0 + 1e-12, "limited: {limited} m/s");
+}
+
+#[test]
+fn without_the_velocity_correction_a_shifted_particle_keeps_its_velocity() {
+    let kept = speed_after_the_shift("velocity_correction=false");
+    assert_eq!(
+        kept, 2.0,
+        "the shift changed the velocity without the correction"
+    );
 }
 
 /// Fastest fluid particle of the a/20 dam break up to `end`, with the case's settings and

@@ -259,6 +259,7 @@ pub fn build(case: &Case) -> Result<(State<2>, BuildReport), String> {
         shifting_d0_h2: s.d0,
         shifting_cap_dx: s.cap,
         shifting_limit_taylor: s.limit_taylor,
+        shifting_velocity_correction: s.velocity_correction,
         shifting_tensile_r: s.tensile_r,
         shifting_tensile_n: s.tensile_n,
         shifting_enabled: s.enabled,

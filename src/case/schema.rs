@@ -243,6 +243,10 @@ pub struct ShiftingSettings {
     /// (`shifting::limit_increment`); off, the paper's plain linear correction.
     #[serde(default)]
     pub limit_taylor: bool,
+    /// Correct the velocity for the shift, u += δr·∇u (the Taylor correction, default); off,
+    /// a particle keeps its velocity as it is shifted (k and ε are corrected either way).
+    #[serde(default = "defaults::yes")]
+    pub velocity_correction: bool,
     /// Anti-clumping coefficient R and exponent n of the concentration gradient.
     #[serde(default = "defaults::tensile_r")]
     pub tensile_r: f64,
@@ -267,6 +271,7 @@ impl Default for ShiftingSettings {
             floor_region: Default::default(),
             cap: defaults::shifting_cap(),
             limit_taylor: false,
+            velocity_correction: true,
             tensile_r: defaults::tensile_r(),
             tensile_n: defaults::tensile_n(),
             band: defaults::band(),

@@ -5,7 +5,8 @@
 //! kept; particles of the case's `interface_phase` lose the component normal to an interface
 //! with another phase (paper §2.6); the shift is capped; the velocity is then Taylor-corrected
 //! (u ← u + δr·∇u) so shifting moves particles through the flow field, not the flow;
-//! optionally limited so that it creates no new extremum (`limit_increment`).
+//! optionally limited so that it creates no new extremum (`limit_increment`), or left out
+//! (`shifting.velocity_correction = false`).
 //! With `shifting.floor_region = "interior"` the floor D0 leaves the cut supports beside walls
 //! and under the free surface alone (`FloorRegion`), which keeps still water still.
 
@@ -154,7 +155,8 @@ pub fn limit_increment<const N: usize>(
     increment * scale
 }
 
-/// Shifts fluid particles and Taylor-corrects their velocity (limited with `limit_taylor`);
+/// Shifts fluid particles and Taylor-corrects their velocity (limited with `limit_taylor`, not
+/// at all without `velocity_correction`);
 /// the shifts are left in `shifts` for the other corrected fields (`increments` is scratch for
 /// the limited velocity increments). `pairs` and `grad_u` are at the current (unshifted) positions; `div_position`
 /// must be current too.
@@ -181,9 +183,12 @@ pub fn apply<const D: usize>(
     }));
     // The limited increments need the neighbours' unshifted velocities, hence a pass of their
     // own; the plain ones are applied in place.
-    let limit = s.settings.shifting_limit_taylor;
+    let (correct, limit) = (
+        s.settings.shifting_velocity_correction,
+        s.settings.shifting_limit_taylor,
+    );
     increments.clear();
-    if limit {
+    if correct && limit {
         increments.par_extend((0..s.particles.len()).into_par_iter().map(|i| {
             let p = &s.particles;
             if p.kind[i] != Kind::Fluid {
@@ -208,11 +213,13 @@ pub fn apply<const D: usize>(
         .for_each(|(i, (x, u))| {
             *x += shifts[i];
             domain.wrap(x);
-            *u += if limit {
-                increments[i]
-            } else {
-                grad_u[i].mul_vec(&shifts[i])
-            };
+            if correct {
+                *u += if limit {
+                    increments[i]
+                } else {
+                    grad_u[i].mul_vec(&shifts[i])
+                };
+            }
         });
     let max = shifts.iter().map(|d| d.norm()).fold(0.0, f64::max);
     ShiftStats {
