@@ -48,7 +48,7 @@ fn the_relaxed_projection_takes_energy_out_of_the_dam_break_whatever_the_step() 
         change(&case_step),
         change(&short_step)
     );
-    // The paper's projection, at the shorter step: +27 % (its projection +41 %).
+    // The paper's projection, at the shorter step: +17 % (its projection +24 %).
     let at_once = dam_break(0.0, 0.125);
     assert!(
         change(&at_once) > 0.1,

@@ -106,6 +106,8 @@ fn fastest_in_the_dam_break(end: f64, sets: &[&str]) -> f64 {
 /// the speed of the impact jets (docs/validation.md, dam break, "Past 1 s").
 #[test]
 fn the_dam_break_past_its_second_impact_throws_no_particle() {
-    let fastest = fastest_in_the_dam_break(1.3, &[]);
+    // The case leaves the velocity's correction out since it relaxed the divergence; the
+    // limiter is what this checks.
+    let fastest = fastest_in_the_dam_break(1.3, &["shifting.velocity_correction=true"]);
     assert!(fastest < 8.0, "fastest fluid particle {fastest} m/s");
 }
