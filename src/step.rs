@@ -510,14 +510,17 @@ pub fn step<const D: usize>(
         p.div_position = div;
         gradient::correction_matrices(p, pairs, s.settings.kernel_correction, &mut ws.correction);
         let p = &s.particles;
-        let velocity_seen = |i: usize, j: usize| walls::velocity_seen_by(s, i, j);
-        gradient::vector_gradient(
-            p,
-            pairs,
-            &ws.correction,
-            velocity_seen,
-            &mut ws.velocity_gradient,
-        );
+        // ∇u at rⁿ⁺¹ serves the shift's velocity correction alone.
+        if s.settings.shifting_velocity_correction {
+            let velocity_seen = |i: usize, j: usize| walls::velocity_seen_by(s, i, j);
+            gradient::vector_gradient(
+                p,
+                pairs,
+                &ws.correction,
+                velocity_seen,
+                &mut ws.velocity_gradient,
+            );
+        }
         max_shift_dx = shifting::apply(
             s,
             pairs,

@@ -159,7 +159,7 @@ pub fn limit_increment<const N: usize>(
 /// at all without `velocity_correction`);
 /// the shifts are left in `shifts` for the other corrected fields (`increments` is scratch for
 /// the limited velocity increments). `pairs` and `grad_u` are at the current (unshifted) positions; `div_position`
-/// must be current too.
+/// must be current too; `grad_u` is read only with `velocity_correction`.
 pub fn apply<const D: usize>(
     s: &mut State<D>,
     pairs: &PairList<D>,
