@@ -35,7 +35,7 @@ fn couette_start_up_matches_the_series_solution_and_converges() {
 }
 
 #[test]
-fn dam_break_front_is_monotone_bounded_and_volume_is_kept() {
+fn dam_break_front_is_monotone_and_bounded_and_its_volume_drift_falls_with_dx() {
     assert!(check("dam_break").passed());
 }
 
