@@ -178,6 +178,8 @@ impl<const D: usize> Checkpoint<D> {
             div_position,
             smoothed_density,
             density_gradient,
+            // Set again by every step before it is read.
+            one_fluid: _,
             interface_distance,
             side_density,
             strain_rate,
@@ -282,6 +284,7 @@ impl<const D: usize> Checkpoint<D> {
             div_position: r.f64s()?,
             smoothed_density: r.f64s()?,
             density_gradient: r.vectors()?,
+            one_fluid: false,
             interface_distance: r.f64s()?,
             side_density: r.f64s()?,
             strain_rate: r.f64s()?,

@@ -39,6 +39,9 @@ pub struct Particles<const D: usize> {
     pub smoothed_density: Vec<f64>,
     /// ∇ρ̃ over fluid neighbours (zero inside one phase).
     pub density_gradient: Vec<Vector<D>>,
+    /// Every fluid particle has one phase, saturation and density, so that ρ̃ = ρ and
+    /// ∇ρ̃ = 0 exactly (set by `phases::smooth` every step; false until then).
+    pub one_fluid: bool,
     /// Distance to the interface with another phase, read from the share of the particle's
     /// own phase in its kernel support (and followed over `solver.interface_relaxation_time`);
     /// infinite where the support holds no other phase. Set by `interface::locate` with

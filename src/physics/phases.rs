@@ -31,9 +31,46 @@ pub enum ViscosityBlend {
     Own,
 }
 
+/// Whether every fluid particle has the same phase, saturation and density: then every blend
+/// of eq. 28 gives each particle its own ρ and µ, and the kernel sums can be skipped.
+fn one_fluid<const D: usize>(s: &State<D>) -> bool {
+    let p = &s.particles;
+    let mut fluid = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid);
+    let Some(first) = fluid.next() else {
+        return true;
+    };
+    let (phase, density) = (p.phase[first], p.density[first]);
+    let fraction = saturation::fraction_of(s, first);
+    fluid.all(|i| {
+        p.phase[i] == phase && p.density[i] == density && saturation::fraction_of(s, i) == fraction
+    })
+}
+
 /// Writes ρ̃ and µ̃ of every fluid particle (walls keep their own density).
 pub fn smooth<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
     let n = s.particles.len();
+    s.particles.one_fluid = one_fluid(s);
+    if s.particles.one_fluid {
+        let state = &*s;
+        let viscosity: Vec<f64> = (0..n)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|i| {
+                let p = &state.particles;
+                if p.kind[i] != Kind::Fluid {
+                    return p.viscosity[i];
+                }
+                let fraction = saturation::fraction_of(state, i);
+                let law = state.materials[p.phase[i] as usize].law_at(fraction);
+                law.viscosity(p.strain_rate[i])
+            })
+            .collect();
+        let p = &mut s.particles;
+        p.smoothed_density.clone_from(&p.density);
+        p.density_gradient.fill(Vector::zero());
+        p.viscosity = viscosity;
+        return;
+    }
     let w0 = s.kernel.w(0.0);
     let blend = s.settings.viscosity_blend;
     let harmonic = blend == ViscosityBlend::Harmonic;

@@ -45,6 +45,10 @@ pub(crate) fn pair_density<const D: usize>(
         return interface::sharp_path_density(p, i, j);
     }
     let rho_i = p.smoothed_density[i];
+    if p.one_fluid {
+        // What the path means below give when ρ̃ is uniform and ∇ρ̃ = 0.
+        return rho_i;
+    }
     if p.kind[j] != Kind::Fluid {
         // A wall stands in for the fluid beside i: the density halfway along the path, from
         // i's ρ̃ and ∇ρ̃ (ρ̃_i itself inside one phase).
