@@ -66,6 +66,8 @@ pub fn dam_break(across: usize, length: Length, variant: &str) -> Result<BenchRo
     reset_peak_resident();
     let resident_before = resident_bytes();
     let mut sim = Simulation::from_case(&c).map_err(anyhow::Error::msg)?;
+    // No frames are written: |D| only where a law reads it, as in a run between frames.
+    sim.ws.strain_rate_output_from = f64::INFINITY;
     let mut stages = StageSeconds::default();
     let mut iterations = 0usize;
     let started = Instant::now();

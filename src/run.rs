@@ -485,6 +485,12 @@ pub fn run(
             break Ok(());
         }
         let remaining = end - sim.state.time;
+        // Where no law reads |D|, only a step that ends on a frame computes it.
+        sim.ws.strain_rate_output_from = if case.output.frames {
+            next_frame
+        } else {
+            f64::INFINITY
+        };
         let stats = match sim.step(remaining) {
             Ok(s) => s,
             Err(e) => break Err(e),

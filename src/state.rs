@@ -4,7 +4,7 @@
 use crate::kernel::Quintic;
 use crate::neighbours::Domain;
 use crate::particles::Particles;
-use crate::physics::rheology::ViscosityLaw;
+use crate::physics::rheology::{Rheology, ViscosityLaw};
 use crate::physics::viscosity;
 use crate::physics::wall_motion::WallMotion;
 use crate::vector::Vector;
@@ -214,6 +214,20 @@ impl<const D: usize> State<D> {
     }
     pub fn eta2(&self) -> f64 {
         self.settings.eta2_h2 * self.kernel.h * self.kernel.h
+    }
+    /// Whether a step's physics reads the strain rate: a rate-dependent viscosity, the k-ε
+    /// production or the stress-divergence operator. Otherwise |D| and |Ω| are outputs only.
+    pub fn physics_reads_strain_rate(&self) -> bool {
+        let rate_dependent =
+            |law: &ViscosityLaw| !matches!(law.rheology, Rheology::Newtonian { .. });
+        self.settings.turbulence.is_some()
+            || self.settings.viscous_operator != viscosity::Operator::Morris
+            || self.materials.iter().any(|m| {
+                rate_dependent(&m.law)
+                    || m.saturation
+                        .as_ref()
+                        .is_some_and(|s| rate_dependent(&s.law))
+            })
     }
     /// Wall velocity as a D-vector (walls are defined in the x–z plane), at `wall_clock`.
     pub fn wall_velocity(&self, body: u16) -> Vector<D> {

@@ -30,6 +30,10 @@ pub struct Workspace<const D: usize> {
     pub velocity_projected: Vec<Vector<D>>,
     /// D = ∇u + ∇uᵀ of every particle (paper eq. 18).
     pub strain_tensor: Vec<Matrix<D>>,
+    /// Where no law reads |D| (`State::physics_reads_strain_rate`), a step computes D, |D| and
+    /// |Ω| only for output: when it ends at or after this time (a driver's next frame; −∞, the
+    /// default, every step).
+    pub strain_rate_output_from: f64,
     pub viscous: viscosity::ImplicitSolve<D>,
     pub ppe: Ppe<D>,
     pub turbulence: turbulence::Solve<D>,
@@ -52,6 +56,7 @@ impl<const D: usize> Workspace<D> {
             velocity_star: Vec::new(),
             velocity_projected: Vec::new(),
             strain_tensor: Vec::new(),
+            strain_rate_output_from: f64::NEG_INFINITY,
             viscous: viscosity::ImplicitSolve::default(),
             ppe: Ppe::default(),
             turbulence: turbulence::Solve::default(),
@@ -385,7 +390,9 @@ pub fn step<const D: usize>(
     );
 
     // Rheology and phases: |D| (eqs. 17–19), µ(|D|) (§2.4), ρ̃ and µ̃ (eqs. 27–28).
-    strain_rate::compute(s, &ws.neighbours.pairs, &mut ws.strain_tensor);
+    if s.physics_reads_strain_rate() || s.time + dt >= ws.strain_rate_output_from - 1e-12 {
+        strain_rate::compute(s, &ws.neighbours.pairs, &mut ws.strain_tensor);
+    }
     phases::smooth(s, &ws.neighbours.pairs);
     if s.settings.interface_density == InterfaceDensity::Sharp {
         interface::locate(s, &ws.neighbours.pairs, dt);
