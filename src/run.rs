@@ -15,7 +15,7 @@ use crate::physics::timestep::Limit;
 use crate::probes::{ProbeProgress, Probes};
 use crate::simulation::Simulation;
 use crate::state::State;
-use crate::step::{StageSeconds, StepError};
+use crate::step::{self, StageSeconds, StepError};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -523,13 +523,13 @@ pub fn run(
             .entry(stats.limit.name().to_string())
             .or_default() += 1;
 
-        if sim.state.time >= next_probe - 1e-12 {
+        if step::reaches(sim.state.time, next_probe) {
             probes.sample(&sim.state).map_err(io)?;
             next_probe = sim.state.time + case.output.probe_interval;
         }
         probes.sample_profiles(&sim.state).map_err(io)?;
-        let frame_due = case.output.frames && sim.state.time >= next_frame - 1e-12;
-        let checkpoint_due = sim.state.time >= next_checkpoint - 1e-12;
+        let frame_due = case.output.frames && step::reaches(sim.state.time, next_frame);
+        let checkpoint_due = step::reaches(sim.state.time, next_checkpoint);
         if frame_due {
             frames.write(&sim.state, "frame").map_err(io)?;
             next_frame += case.output.interval;

@@ -288,6 +288,13 @@ fn remove_escaped<const D: usize>(s: &mut State<D>, dt: f64) -> Result<(), StepE
 }
 
 /// Stores particles in cell order, so that neighbours are close in memory.
+/// Whether a time made of summed steps has reached a mark (a frame, a probe sample, a
+/// checkpoint), within their rounding. The step and the run loop must agree on it: a step
+/// computes the strain rate for the frame the loop then writes.
+pub fn reaches(time: f64, mark: f64) -> bool {
+    time >= mark - 1e-12
+}
+
 pub fn reorder<const D: usize>(s: &mut State<D>, ws: &mut Workspace<D>) -> Result<(), StepError> {
     let (step, time) = (s.step, s.time);
     let outside = |cause| StepError::OutsideDomain { step, time, cause };
@@ -390,7 +397,7 @@ pub fn step<const D: usize>(
     );
 
     // Rheology and phases: |D| (eqs. 17–19), µ(|D|) (§2.4), ρ̃ and µ̃ (eqs. 27–28).
-    if s.physics_reads_strain_rate() || s.time + dt >= ws.strain_rate_output_from - 1e-12 {
+    if s.physics_reads_strain_rate() || reaches(s.time + dt, ws.strain_rate_output_from) {
         strain_rate::compute(s, &ws.neighbours.pairs, &mut ws.strain_tensor);
     }
     phases::smooth(s, &ws.neighbours.pairs);

@@ -58,6 +58,12 @@ struct Run {
     budget: Vec<(f64, EnergyTotals)>,
 }
 
+impl Run {
+    fn label(&self) -> String {
+        format!("a/{:.0}", A / self.dx)
+    }
+}
+
 /// Interval of the front samples, s.
 const SAMPLE: f64 = 0.005;
 
@@ -102,7 +108,7 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
     let mut r = Report::new("dam_break", fast);
     let ritter = 2.0 * (g * 2.0 * A).sqrt();
     for run in &runs {
-        let label = format!("a/{:.0}", A / run.dx);
+        let label = run.label();
         r.notes.push(format!(
             "{label}: at the end {:.1} % of the water is interior (the sample of the volume \
              fraction) and {:.1} % spray (fewer than {SPRAY_NEIGHBOURS} fluid neighbours in the \
@@ -151,11 +157,11 @@ pub fn run(out: &Path, fast: bool) -> Result<Report> {
         );
     }
     let [coarse_run, fine_run] = &runs;
-    let fine_label = format!("a/{:.0}", A / fine_run.dx);
+    let fine_label = fine_run.label();
     for run in &runs {
         r.notes.push(format!(
-            "a/{:.0}: the interior kernel volume fraction changed by {:.2} %",
-            A / run.dx,
+            "{}: the interior kernel volume fraction changed by {:.2} %",
+            run.label(),
             100.0 * run.fraction_change
         ));
     }
