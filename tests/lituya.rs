@@ -2,7 +2,7 @@
 //! case run coarse through the impact into a report.
 
 use isph::case;
-use isph::probes::measure::{body_motion, highest_connected, layer_thickness};
+use isph::probes::measure::{body_motion, highest_connected, layer_thickness, main_body, runup};
 use isph::report::timeline::{AFTER_IMPACT, Table};
 use isph::run::{RunOptions, run};
 use isph::vector::Vector;
@@ -95,6 +95,70 @@ fn probes_measure_crest_layer_and_motion() {
     assert!((m.front_x - 2.475).abs() < 1e-9);
     assert!((m.front_speed - 2.0).abs() < 1e-12 && (m.centroid_speed - 2.0).abs() < 1e-12);
     assert!((m.centroid_x - 2.25).abs() < 1e-9);
+}
+
+const SLOPE: &str = r#"
+name = "slope"
+[particles]
+dx = 0.05
+[time]
+end = 0.1
+[materials.water]
+density = 1000.0
+viscosity = 1.0e-3
+# A pool 0.5 m deep against a 45° slope from (1, 0), a tongue 3 dx thick running out of it up
+# the slope to z = 0.5, and a clump broken away from it further up (z 0.7 to 0.95).
+[[fluid]]
+material = "water"
+shape = "rectangle"
+min = [0.0, 0.0]
+max = [1.0, 0.5]
+[[fluid]]
+material = "water"
+shape = "polygon"
+vertices = [[1.0, 0.0], [1.5, 0.5], [1.393934, 0.606066], [0.893934, 0.106066]]
+[[fluid]]
+material = "water"
+shape = "polygon"
+vertices = [[1.7, 0.7], [1.95, 0.95], [1.843934, 1.056066], [1.593934, 0.806066]]
+"#;
+
+#[test]
+fn runup_is_the_tongue_of_the_body_not_a_clump_ahead_of_it() {
+    let c = case::parse(SLOPE, "slope", &[]).unwrap();
+    let (s, _) = case::build(&c).unwrap();
+    let water = s.phase_of("water").unwrap();
+    let (toe, top) = (Vector([1.0, 0.0]), Vector([2.5, 1.5]));
+    let (z, x) = runup(&s, water, toe, top).unwrap();
+    // The tongue's highest particles lie within dx of z = 0.5 (its top corner is 0.61 m high).
+    assert!((0.45..0.65).contains(&z), "run-up {z} at x = {x}");
+    let (clump, _) = highest_connected(&s, water, 1.0, 2.5).unwrap();
+    assert!(clump > 0.9, "the clump's top {clump}: it is a cluster");
+
+    // Without the pool and the tongue the clump is the body, and it is the run-up.
+    let mut alone = s.clone();
+    let p = &mut alone.particles;
+    for i in 0..p.len() {
+        if p.position[i][1] < 0.65 {
+            p.position[i] = Vector([-10.0 - i as f64, -10.0]);
+        }
+    }
+    let (z, _) = runup(&alone, water, toe, top).unwrap();
+    assert!((z - clump).abs() < 1e-12, "{z} against {clump}");
+
+    // A slope of one point is refused when the case is read.
+    let probe = "[[probe]]\nname = \"runup\"\nkind = \"runup\"\nmaterial = \"water\"\nslope = [[1.0, 0.0], [1.0, 0.0]]\n";
+    let err = case::parse(&format!("{SLOPE}{probe}"), "slope", &[]).unwrap_err();
+    assert!(
+        err.to_string().contains("must be two different points"),
+        "{err}"
+    );
+
+    // The largest set joined by links of 2 dx: a row of 5 beats a row of 3 with a gap of 3 dx.
+    let row = |x0: f64, n: usize| (0..n).map(move |k| Vector([x0 + 0.05 * k as f64, 0.0]));
+    let positions: Vec<Vector<2>> = row(0.0, 3).chain(row(0.25, 5)).collect();
+    let body = main_body(&positions, 0.1);
+    assert_eq!(body, [false, false, false, true, true, true, true, true]);
 }
 
 /// The field case at dx = 24 m (a sixteenth of the particles) through the impact: the slide

@@ -574,13 +574,19 @@ pub enum ProbeSpec {
     Pressure { name: String, point: [f64; 2] },
     /// Largest x reached by a material's particles (surge front).
     Front { name: String, material: String },
-    /// Highest point of a connected body of a material with x_start ≤ x ≤ x_end (a wave
-    /// crest, or the run-up on a slope).
+    /// Highest point of a cluster of a material with x_start ≤ x ≤ x_end (a wave crest).
     Highest {
         name: String,
         material: String,
         x_start: f64,
         x_end: f64,
+    },
+    /// Highest point the main body of a material reaches on the straight slope from
+    /// `slope[0]` (its toe) to `slope[1]` (the run-up).
+    Runup {
+        name: String,
+        material: String,
+        slope: [[f64; 2]; 2],
     },
     /// Thickness of a material's layer above `point` on a slope, along `normal` (out of the
     /// slope) and vertically.
@@ -620,6 +626,7 @@ impl ProbeSpec {
             | ProbeSpec::Pressure { name, .. }
             | ProbeSpec::Front { name, .. }
             | ProbeSpec::Highest { name, .. }
+            | ProbeSpec::Runup { name, .. }
             | ProbeSpec::LayerThickness { name, .. }
             | ProbeSpec::Motion { name, .. }
             | ProbeSpec::Energy { name, .. }
@@ -633,6 +640,7 @@ impl ProbeSpec {
         match self {
             ProbeSpec::Front { material, .. }
             | ProbeSpec::Highest { material, .. }
+            | ProbeSpec::Runup { material, .. }
             | ProbeSpec::LayerThickness { material, .. }
             | ProbeSpec::Motion { material, .. }
             | ProbeSpec::Energy { material, .. } => Some(material),

@@ -355,6 +355,13 @@ pub fn check(c: &Case) -> Vec<String> {
                     "probe.{k}.x_start = {x_start}: must not exceed x_end = {x_end}"
                 ));
             }
+            ProbeSpec::Runup { slope, .. }
+                if !(slope.iter().flatten().all(|v| v.is_finite()) && slope[0] != slope[1]) =>
+            {
+                p.push(format!(
+                    "probe.{k}.slope = {slope:?}: must be two different points, toe then top"
+                ));
+            }
             ProbeSpec::VelocityProfile { points, .. }
             | ProbeSpec::SurfaceProfile { points, .. }
                 if *points < 2 =>
@@ -378,6 +385,7 @@ pub fn check(c: &Case) -> Vec<String> {
                     !within(*x_start) || !within(*x_end)
                 }
                 ProbeSpec::LayerThickness { point, .. } => !inside(*point),
+                ProbeSpec::Runup { slope, .. } => !inside(slope[0]) || !inside(slope[1]),
                 ProbeSpec::Front { .. }
                 | ProbeSpec::Highest { .. }
                 | ProbeSpec::Motion { .. }

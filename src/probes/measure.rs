@@ -91,19 +91,102 @@ pub fn highest_connected(s: &State<2>, phase: u16, x_start: f64, x_end: f64) -> 
         .map(|i| p.position[i])
         .filter(|r| r[0] >= x_start - margin && r[0] <= x_end + margin)
         .collect();
+    let candidates = (0..near.len()).filter(|&a| near[a][0] >= x_start && near[a][0] <= x_end);
+    highest_in_cluster(&near, candidates, dx)
+}
+
+/// The highest of the `candidates` (indices into `positions`) that has at least
+/// `CLUSTER_NEIGHBOURS` of `positions` within `CLUSTER_RADIUS` dx: (its top, centre + dx/2;
+/// its x).
+fn highest_in_cluster(
+    positions: &[Vector<2>],
+    candidates: impl Iterator<Item = usize>,
+    dx: f64,
+) -> Option<(f64, f64)> {
     let radius2 = (CLUSTER_RADIUS * dx).powi(2);
-    let mut order: Vec<usize> = (0..near.len())
-        .filter(|&a| near[a][0] >= x_start && near[a][0] <= x_end)
-        .collect();
-    order.sort_by(|&a, &b| near[b][1].total_cmp(&near[a][1]));
+    let mut order: Vec<usize> = candidates.collect();
+    order.sort_by(|&a, &b| positions[b][1].total_cmp(&positions[a][1]));
     order.into_iter().find_map(|a| {
-        let count = near
+        let count = positions
             .iter()
-            .filter(|r| (**r - near[a]).norm_squared() <= radius2)
+            .filter(|r| (**r - positions[a]).norm_squared() <= radius2)
             .count()
             - 1;
-        (count >= CLUSTER_NEIGHBOURS).then(|| (near[a][1] + 0.5 * dx, near[a][0]))
+        (count >= CLUSTER_NEIGHBOURS).then(|| (positions[a][1] + 0.5 * dx, positions[a][0]))
     })
+}
+
+/// Particles of one material whose centres lie within this many dx of each other are joined
+/// into one body by `main_body`: the same reach as `CLUSTER_RADIUS`, so that a tongue that
+/// counts as a cluster is also joined to what it runs out of.
+pub const BODY_LINK: f64 = CLUSTER_RADIUS;
+
+/// A particle within this many dx of a slope, measured normal to it, is on the slope: the first
+/// two layers of fluid beside its wall particles.
+pub const SLOPE_BAND: f64 = 2.0;
+
+/// Marks the particles (indices into `positions`) of the largest body among them, bodies
+/// being the sets joined by links of at most `link` (connected components over a cell grid of
+/// side `link`; ties go to the body found first).
+pub fn main_body(positions: &[Vector<2>], link: f64) -> Vec<bool> {
+    let cell = |r: &Vector<2>| ((r[0] / link).floor() as i64, (r[1] / link).floor() as i64);
+    let mut cells: std::collections::HashMap<(i64, i64), Vec<u32>> =
+        std::collections::HashMap::new();
+    for (a, r) in positions.iter().enumerate() {
+        cells.entry(cell(r)).or_default().push(a as u32);
+    }
+    // Union–find with path halving; each link is looked at from both of its ends.
+    let mut parent: Vec<u32> = (0..positions.len() as u32).collect();
+    fn root(parent: &mut [u32], mut a: u32) -> u32 {
+        while parent[a as usize] != a {
+            parent[a as usize] = parent[parent[a as usize] as usize];
+            a = parent[a as usize];
+        }
+        a
+    }
+    let link2 = link * link;
+    for (a, r) in positions.iter().enumerate() {
+        let (cx, cy) = cell(r);
+        for (dx, dy) in (-1..=1).flat_map(|x| (-1..=1).map(move |y| (x, y))) {
+            for &b in cells.get(&(cx + dx, cy + dy)).into_iter().flatten() {
+                if (b as usize) > a && (positions[b as usize] - *r).norm_squared() <= link2 {
+                    let (ra, rb) = (root(&mut parent, a as u32), root(&mut parent, b));
+                    if ra != rb {
+                        parent[ra.max(rb) as usize] = ra.min(rb);
+                    }
+                }
+            }
+        }
+    }
+    let roots: Vec<u32> = (0..positions.len() as u32)
+        .map(|a| root(&mut parent, a))
+        .collect();
+    let mut size = vec![0usize; positions.len()];
+    roots.iter().for_each(|&r| size[r as usize] += 1);
+    let largest = (0..size.len()).max_by_key(|&r| (size[r], std::cmp::Reverse(r)));
+    roots.iter().map(|&r| Some(r as usize) == largest).collect()
+}
+
+/// The run-up on a slope from `toe` to `top` (2D, a straight wall): the highest particle of
+/// the material's main body (`main_body`, links of `BODY_LINK` dx) that lies on the slope
+/// (within `SLOPE_BAND` dx of it, between its ends) and belongs to a cluster
+/// (`CLUSTER_NEIGHBOURS`): (elevation of its top, centre + dx/2; its x). Clumps that have
+/// broken away from the water and slide or fly ahead of its tongue do not count, however many
+/// particles they hold (`highest_connected` counts them).
+pub fn runup(s: &State<2>, phase: u16, toe: Vector<2>, top: Vector<2>) -> Option<(f64, f64)> {
+    let p = &s.particles;
+    let dx = s.settings.dx;
+    let positions: Vec<Vector<2>> = particles_of(s, phase).map(|i| p.position[i]).collect();
+    let in_body = main_body(&positions, BODY_LINK * dx);
+    let length = (top - toe).norm();
+    let tangent = (top - toe) * (1.0 / length);
+    let on_slope = |r: &Vector<2>| {
+        let d = *r - toe;
+        let along = d.dot(&tangent);
+        (0.0..=length).contains(&along) && (d - tangent * along).norm() <= SLOPE_BAND * dx
+    };
+    let candidates = (0..positions.len()).filter(|&a| in_body[a] && on_slope(&positions[a]));
+    highest_in_cluster(&positions, candidates, dx)
 }
 
 /// Largest gap, in dx, between successive particles along a probe line that still counts as

@@ -11,7 +11,7 @@ use crate::case::schema::ProbeSpec;
 use crate::output::CsvWriter;
 use crate::state::State;
 use crate::vector::Vector;
-use measure::{body_motion, highest_connected, layer_thickness, phase_energy};
+use measure::{body_motion, highest_connected, layer_thickness, phase_energy, runup};
 use std::io;
 use std::path::Path;
 
@@ -50,6 +50,11 @@ enum Probe {
         phase: u16,
         x_start: f64,
         x_end: f64,
+    },
+    Runup {
+        phase: u16,
+        toe: Vector<2>,
+        top: Vector<2>,
     },
     LayerThickness {
         phase: u16,
@@ -177,6 +182,16 @@ impl Probes {
                     },
                     &[("time_s", T), ("elevation_m", L), ("x_m", L)],
                 ),
+                ProbeSpec::Runup {
+                    material, slope, ..
+                } => (
+                    Probe::Runup {
+                        phase: phase_of(material),
+                        toe: Vector(slope[0]),
+                        top: Vector(slope[1]),
+                    },
+                    &[("time_s", T), ("elevation_m", L), ("x_m", L)],
+                ),
                 ProbeSpec::LayerThickness {
                     material,
                     point,
@@ -290,6 +305,10 @@ impl Probes {
                 } => {
                     let (z, x) =
                         highest_connected(s, *phase, *x_start, *x_end).unwrap_or((NONE, NONE));
+                    vec![z, x]
+                }
+                Probe::Runup { phase, toe, top } => {
+                    let (z, x) = runup(s, *phase, *toe, *top).unwrap_or((NONE, NONE));
                     vec![z, x]
                 }
                 Probe::LayerThickness {

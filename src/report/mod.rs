@@ -44,6 +44,9 @@ pub struct Report {
     pub froude_scale: f64,
     pub impact: Option<Impact>,
     pub runup: Option<Peak>,
+    /// The highest clump of water above the headland slope, joined to the water's body or not
+    /// (the `runup_clumps` probe, where a case has one).
+    pub runup_clumps: Option<Peak>,
     pub gauge_x885: Option<Peak>,
     pub max_amplitude: Option<Peak>,
     /// Largest slide thickness at x = −67 m, normal to the slope.
@@ -204,6 +207,7 @@ pub fn write(dir: &Path) -> Result<Option<Report>> {
     let time_series = [
         "impact",
         "runup",
+        "runup_clumps",
         "gauge_x885",
         "entry_x-67",
         "max_amplitude",
@@ -217,6 +221,9 @@ pub fn write(dir: &Path) -> Result<Option<Report>> {
     }
     report.runup = tables
         .get("runup")
+        .and_then(|t| peak(t, "elevation_m", Some("x_m")));
+    report.runup_clumps = tables
+        .get("runup_clumps")
         .and_then(|t| peak(t, "elevation_m", Some("x_m")));
     report.gauge_x885 = tables
         .get("gauge_x885")
@@ -237,17 +244,22 @@ pub fn write(dir: &Path) -> Result<Option<Report>> {
     if let Some(t) = tables.get("runup") {
         let points = t.points(AFTER_IMPACT, "elevation_m");
         let span = span(&points);
-        let fig = Figure::new(
+        let mut fig = Figure::new(
             "Run-up on the headland slope",
             "t after impact (s)",
             "z (m)",
-        )
-        .add("isph", points, Style::Line)
-        .add(
-            "1958 trimline, 524 m",
-            vec![(span.0, RUNUP_REFERENCE_M), (span.1, RUNUP_REFERENCE_M)],
-            Style::Dashed,
         );
+        if let Some(clumps) = tables.get("runup_clumps") {
+            let clumps = clumps.points(AFTER_IMPACT, "elevation_m");
+            fig = fig.add("isph, highest clump (joined or not)", clumps, Style::Dots);
+        }
+        let fig = fig
+            .add("isph, run-up of the water's body", points, Style::Line)
+            .add(
+                "1958 trimline, 524 m",
+                vec![(span.0, RUNUP_REFERENCE_M), (span.1, RUNUP_REFERENCE_M)],
+                Style::Dashed,
+            );
         figure("runup.png", fig, &mut report)?;
     }
     if let Some(t) = tables.get("gauge_x885") {
@@ -400,11 +412,20 @@ fn write_markdown(dir: &Path, r: &Report) -> Result<()> {
     if let Some(p) = r.runup {
         let _ = writeln!(
             md,
-            "| maximum run-up | {:.0} m at t = {:.1} s, x = {:.0} m | {RUNUP_REFERENCE_M} m | {} |",
+            "| maximum run-up (the water's body on the headland slope) | {:.0} m at t = {:.1} s, x = {:.0} m | {RUNUP_REFERENCE_M} m | {} |",
             p.value_m,
             p.time_after_impact_s,
             p.x_m.unwrap_or(f64::NAN),
             relative(p.value_m, RUNUP_REFERENCE_M)
+        );
+    }
+    if let Some(p) = r.runup_clumps {
+        let _ = writeln!(
+            md,
+            "| highest water clump above the headland slope, joined to the body or not | {:.0} m at t = {:.1} s, x = {:.0} m | | |",
+            p.value_m,
+            p.time_after_impact_s,
+            p.x_m.unwrap_or(f64::NAN)
         );
     }
     if let Some(p) = r.gauge_x885 {
