@@ -87,10 +87,11 @@ fn measurements(dir: &Path) -> Vec<f64> {
         num(&report["gauge_x885"]["value_m"]),
         num(&report["max_amplitude"]["value_m"]),
         num(&report["entry_thickness"]["value_m"]),
+        num(&report["runup_clumps"]["value_m"]),
     ]
 }
 
-pub const COLUMNS: [&str; 8] = [
+pub const COLUMNS: [&str; 9] = [
     "point",
     "finished",
     "wall_time_s",
@@ -99,6 +100,7 @@ pub const COLUMNS: [&str; 8] = [
     "max_eta_x885_m",
     "max_amplitude_m",
     "max_entry_thickness_m",
+    "max_runup_clumps_m",
 ];
 
 /// Runs the grid with up to `jobs` runs at once and writes `out/sweep.csv` (one row per grid
