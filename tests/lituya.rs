@@ -2,7 +2,9 @@
 //! case run coarse through the impact into a report.
 
 use isph::case;
-use isph::probes::measure::{body_motion, highest_connected, layer_thickness, main_body, runup};
+use isph::probes::measure::{
+    body_motion, highest_connected, highest_of_body, layer_thickness, main_body, runup,
+};
 use isph::report::timeline::{AFTER_IMPACT, Table};
 use isph::run::{RunOptions, run};
 use isph::vector::Vector;
@@ -134,6 +136,9 @@ fn runup_is_the_tongue_of_the_body_not_a_clump_ahead_of_it() {
     assert!((0.45..0.65).contains(&z), "run-up {z} at x = {x}");
     let (clump, _) = highest_connected(&s, water, 1.0, 2.5).unwrap();
     assert!(clump > 0.9, "the clump's top {clump}: it is a cluster");
+    // Over the same range the body's crest is the tongue's top.
+    let (crest, _) = highest_of_body(&s, water, 1.0, 2.5).unwrap();
+    assert_eq!(crest, z, "the body's crest");
 
     // Without the pool and the tongue the clump is the body, and it is the run-up.
     let mut alone = s.clone();

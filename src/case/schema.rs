@@ -574,12 +574,15 @@ pub enum ProbeSpec {
     Pressure { name: String, point: [f64; 2] },
     /// Largest x reached by a material's particles (surge front).
     Front { name: String, material: String },
-    /// Highest point of a cluster of a material with x_start ≤ x ≤ x_end (a wave crest).
+    /// Highest point of a cluster of a material with x_start ≤ x ≤ x_end (a wave crest); with
+    /// `body`, of the material's main body only (fragments thrown over it do not count).
     Highest {
         name: String,
         material: String,
         x_start: f64,
         x_end: f64,
+        #[serde(default)]
+        body: bool,
     },
     /// Highest point the main body of a material reaches on the straight slope from
     /// `slope[0]` (its toe) to `slope[1]` (the run-up).

@@ -167,6 +167,24 @@ pub fn main_body(positions: &[Vector<2>], link: f64) -> Vec<bool> {
     roots.iter().map(|&r| Some(r as usize) == largest).collect()
 }
 
+/// The positions of a material's particles, and which of them form its main body
+/// (`main_body`, links of `BODY_LINK` dx).
+fn body_of(s: &State<2>, phase: u16) -> (Vec<Vector<2>>, Vec<bool>) {
+    let p = &s.particles;
+    let positions: Vec<Vector<2>> = particles_of(s, phase).map(|i| p.position[i]).collect();
+    let in_body = main_body(&positions, BODY_LINK * s.settings.dx);
+    (positions, in_body)
+}
+
+/// As `highest_connected`, but only the material's main body counts (`main_body`): the crest
+/// of the water itself, not a fragment thrown over it.
+pub fn highest_of_body(s: &State<2>, phase: u16, x_start: f64, x_end: f64) -> Option<(f64, f64)> {
+    let (positions, in_body) = body_of(s, phase);
+    let candidates = (0..positions.len())
+        .filter(|&a| in_body[a] && positions[a][0] >= x_start && positions[a][0] <= x_end);
+    highest_in_cluster(&positions, candidates, s.settings.dx)
+}
+
 /// The run-up on a slope from `toe` to `top` (2D, a straight wall): the highest particle of
 /// the material's main body (`main_body`, links of `BODY_LINK` dx) that lies on the slope
 /// (within `SLOPE_BAND` dx of it, between its ends) and belongs to a cluster
@@ -174,10 +192,8 @@ pub fn main_body(positions: &[Vector<2>], link: f64) -> Vec<bool> {
 /// broken away from the water and slide or fly ahead of its tongue do not count, however many
 /// particles they hold (`highest_connected` counts them).
 pub fn runup(s: &State<2>, phase: u16, toe: Vector<2>, top: Vector<2>) -> Option<(f64, f64)> {
-    let p = &s.particles;
     let dx = s.settings.dx;
-    let positions: Vec<Vector<2>> = particles_of(s, phase).map(|i| p.position[i]).collect();
-    let in_body = main_body(&positions, BODY_LINK * dx);
+    let (positions, in_body) = body_of(s, phase);
     let length = (top - toe).norm();
     let tangent = (top - toe) * (1.0 / length);
     let on_slope = |r: &Vector<2>| {

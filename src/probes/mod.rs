@@ -11,7 +11,9 @@ use crate::case::schema::ProbeSpec;
 use crate::output::CsvWriter;
 use crate::state::State;
 use crate::vector::Vector;
-use measure::{body_motion, highest_connected, layer_thickness, phase_energy, runup};
+use measure::{
+    body_motion, highest_connected, highest_of_body, layer_thickness, phase_energy, runup,
+};
 use std::io;
 use std::path::Path;
 
@@ -50,6 +52,7 @@ enum Probe {
         phase: u16,
         x_start: f64,
         x_end: f64,
+        body: bool,
     },
     Runup {
         phase: u16,
@@ -173,12 +176,14 @@ impl Probes {
                     material,
                     x_start,
                     x_end,
+                    body,
                     ..
                 } => (
                     Probe::Highest {
                         phase: phase_of(material),
                         x_start: *x_start,
                         x_end: *x_end,
+                        body: *body,
                     },
                     &[("time_s", T), ("elevation_m", L), ("x_m", L)],
                 ),
@@ -302,9 +307,14 @@ impl Probes {
                     phase,
                     x_start,
                     x_end,
+                    body,
                 } => {
-                    let (z, x) =
-                        highest_connected(s, *phase, *x_start, *x_end).unwrap_or((NONE, NONE));
+                    let highest = if *body {
+                        highest_of_body
+                    } else {
+                        highest_connected
+                    };
+                    let (z, x) = highest(s, *phase, *x_start, *x_end).unwrap_or((NONE, NONE));
                     vec![z, x]
                 }
                 Probe::Runup { phase, toe, top } => {
