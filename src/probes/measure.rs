@@ -127,7 +127,7 @@ pub const SLOPE_BAND: f64 = 2.0;
 
 /// Marks the particles (indices into `positions`) of the largest body among them, bodies
 /// being the sets joined by links of at most `link` (connected components over a cell grid of
-/// side `link`; ties go to the body found first).
+/// side `link`; of two bodies of one size, the one holding the lower index).
 pub fn main_body(positions: &[Vector<2>], link: f64) -> Vec<bool> {
     let cell = |r: &Vector<2>| ((r[0] / link).floor() as i64, (r[1] / link).floor() as i64);
     let mut cells: std::collections::HashMap<(i64, i64), Vec<u32>> =
@@ -135,7 +135,8 @@ pub fn main_body(positions: &[Vector<2>], link: f64) -> Vec<bool> {
     for (a, r) in positions.iter().enumerate() {
         cells.entry(cell(r)).or_default().push(a as u32);
     }
-    // Union–find with path halving; each link is looked at from both of its ends.
+    // Union–find with path halving, each root the lowest index of its set; each link is joined
+    // once, from its lower end.
     let mut parent: Vec<u32> = (0..positions.len() as u32).collect();
     fn root(parent: &mut [u32], mut a: u32) -> u32 {
         while parent[a as usize] != a {
