@@ -2,9 +2,7 @@
 //! case run coarse through the impact into a report.
 
 use isph::case;
-use isph::probes::measure::{
-    body_motion, highest_connected, highest_of_body, layer_thickness, main_body, runup,
-};
+use isph::probes::measure::{Body, body_motion, highest_connected, layer_thickness, main_body};
 use isph::report::timeline::{AFTER_IMPACT, Table};
 use isph::run::{RunOptions, run};
 use isph::vector::Vector;
@@ -131,13 +129,13 @@ fn runup_is_the_tongue_of_the_body_not_a_clump_ahead_of_it() {
     let (s, _) = case::build(&c).unwrap();
     let water = s.phase_of("water").unwrap();
     let (toe, top) = (Vector([1.0, 0.0]), Vector([2.5, 1.5]));
-    let (z, x) = runup(&s, water, toe, top).unwrap();
+    let (z, x) = Body::of(&s, water).runup(toe, top).unwrap();
     // The tongue's highest particles lie within dx of z = 0.5 (its top corner is 0.61 m high).
     assert!((0.45..0.65).contains(&z), "run-up {z} at x = {x}");
     let (clump, _) = highest_connected(&s, water, 1.0, 2.5).unwrap();
     assert!(clump > 0.9, "the clump's top {clump}: it is a cluster");
     // Over the same range the body's crest is the tongue's top.
-    let (crest, _) = highest_of_body(&s, water, 1.0, 2.5).unwrap();
+    let (crest, _) = Body::of(&s, water).highest(1.0, 2.5).unwrap();
     assert_eq!(crest, z, "the body's crest");
 
     // Without the pool and the tongue the clump is the body, and it is the run-up.
@@ -148,7 +146,7 @@ fn runup_is_the_tongue_of_the_body_not_a_clump_ahead_of_it() {
             p.position[i] = Vector([-10.0 - i as f64, -10.0]);
         }
     }
-    let (z, _) = runup(&alone, water, toe, top).unwrap();
+    let (z, _) = Body::of(&alone, water).runup(toe, top).unwrap();
     assert!((z - clump).abs() < 1e-12, "{z} against {clump}");
 
     // A slope of one point is refused when the case is read.

@@ -168,42 +168,53 @@ pub fn main_body(positions: &[Vector<2>], link: f64) -> Vec<bool> {
     roots.iter().map(|&r| Some(r as usize) == largest).collect()
 }
 
-/// The positions of a material's particles, and which of them form its main body
-/// (`main_body`, links of `BODY_LINK` dx).
-fn body_of(s: &State<2>, phase: u16) -> (Vec<Vector<2>>, Vec<bool>) {
-    let p = &s.particles;
-    let positions: Vec<Vector<2>> = particles_of(s, phase).map(|i| p.position[i]).collect();
-    let in_body = main_body(&positions, BODY_LINK * s.settings.dx);
-    (positions, in_body)
+/// A material's particles and which of them form its main body (`main_body`, links of
+/// `BODY_LINK` dx): found once per probe sample and read by every probe of that material that
+/// asks for the body.
+pub struct Body {
+    positions: Vec<Vector<2>>,
+    in_body: Vec<bool>,
+    dx: f64,
 }
 
-/// As `highest_connected`, but only the material's main body counts (`main_body`): the crest
-/// of the water itself, not a fragment thrown over it.
-pub fn highest_of_body(s: &State<2>, phase: u16, x_start: f64, x_end: f64) -> Option<(f64, f64)> {
-    let (positions, in_body) = body_of(s, phase);
-    let candidates = (0..positions.len())
-        .filter(|&a| in_body[a] && positions[a][0] >= x_start && positions[a][0] <= x_end);
-    highest_in_cluster(&positions, candidates, s.settings.dx)
-}
+impl Body {
+    pub fn of(s: &State<2>, phase: u16) -> Self {
+        let p = &s.particles;
+        let positions: Vec<Vector<2>> = particles_of(s, phase).map(|i| p.position[i]).collect();
+        let in_body = main_body(&positions, BODY_LINK * s.settings.dx);
+        Self {
+            positions,
+            in_body,
+            dx: s.settings.dx,
+        }
+    }
 
-/// The run-up on a slope from `toe` to `top` (2D, a straight wall): the highest particle of
-/// the material's main body (`main_body`, links of `BODY_LINK` dx) that lies on the slope
-/// (within `SLOPE_BAND` dx of it, between its ends) and belongs to a cluster
-/// (`CLUSTER_NEIGHBOURS`): (elevation of its top, centre + dx/2; its x). Clumps that have
-/// broken away from the water and slide or fly ahead of its tongue do not count, however many
-/// particles they hold (`highest_connected` counts them).
-pub fn runup(s: &State<2>, phase: u16, toe: Vector<2>, top: Vector<2>) -> Option<(f64, f64)> {
-    let dx = s.settings.dx;
-    let (positions, in_body) = body_of(s, phase);
-    let length = (top - toe).norm();
-    let tangent = (top - toe) * (1.0 / length);
-    let on_slope = |r: &Vector<2>| {
-        let d = *r - toe;
-        let along = d.dot(&tangent);
-        (0.0..=length).contains(&along) && (d - tangent * along).norm() <= SLOPE_BAND * dx
-    };
-    let candidates = (0..positions.len()).filter(|&a| in_body[a] && on_slope(&positions[a]));
-    highest_in_cluster(&positions, candidates, dx)
+    /// As `highest_connected`, but only the main body counts: the crest of the water itself,
+    /// not a fragment thrown over it.
+    pub fn highest(&self, x_start: f64, x_end: f64) -> Option<(f64, f64)> {
+        let r = &self.positions;
+        let candidates =
+            (0..r.len()).filter(|&a| self.in_body[a] && r[a][0] >= x_start && r[a][0] <= x_end);
+        highest_in_cluster(r, candidates, self.dx)
+    }
+
+    /// The run-up on a slope from `toe` to `top` (2D, a straight wall): the highest particle
+    /// of the main body that lies on the slope (within `SLOPE_BAND` dx of it, between its
+    /// ends) and belongs to a cluster (`CLUSTER_NEIGHBOURS`): (elevation of its top, centre +
+    /// dx/2; its x). Clumps that have broken away from the water and slide or fly ahead of its
+    /// tongue do not count, however many particles they hold (`highest_connected` counts them).
+    pub fn runup(&self, toe: Vector<2>, top: Vector<2>) -> Option<(f64, f64)> {
+        let length = (top - toe).norm();
+        let tangent = (top - toe) * (1.0 / length);
+        let on_slope = |r: &Vector<2>| {
+            let d = *r - toe;
+            let along = d.dot(&tangent);
+            (0.0..=length).contains(&along) && (d - tangent * along).norm() <= SLOPE_BAND * self.dx
+        };
+        let r = &self.positions;
+        let candidates = (0..r.len()).filter(|&a| self.in_body[a] && on_slope(&r[a]));
+        highest_in_cluster(r, candidates, self.dx)
+    }
 }
 
 /// Largest gap, in dx, between successive particles along a probe line that still counts as

@@ -11,9 +11,7 @@ use crate::case::schema::ProbeSpec;
 use crate::output::CsvWriter;
 use crate::state::State;
 use crate::vector::Vector;
-use measure::{
-    body_motion, highest_connected, highest_of_body, layer_thickness, phase_energy, runup,
-};
+use measure::{Body, body_motion, highest_connected, layer_thickness, phase_energy};
 use std::io;
 use std::path::Path;
 
@@ -298,6 +296,18 @@ impl Probes {
     /// Samples the time-series probes.
     pub fn sample(&mut self, s: &State<2>) -> io::Result<()> {
         const NONE: f64 = f64::NAN;
+        // Each material's main body, found the first time a probe of this sample asks for it.
+        let mut bodies: Vec<(u16, Body)> = Vec::new();
+        fn body_of<'a>(bodies: &'a mut Vec<(u16, Body)>, s: &State<2>, phase: u16) -> &'a Body {
+            let k = match bodies.iter().position(|b| b.0 == phase) {
+                Some(k) => k,
+                None => {
+                    bodies.push((phase, Body::of(s, phase)));
+                    bodies.len() - 1
+                }
+            };
+            &bodies[k].1
+        }
         for r in &mut self.running {
             let row: Vec<f64> = match &r.probe {
                 Probe::Elevation { x } => vec![surface_elevation(s, *x).unwrap_or(NONE)],
@@ -310,15 +320,16 @@ impl Probes {
                     body,
                 } => {
                     let highest = if *body {
-                        highest_of_body
+                        body_of(&mut bodies, s, *phase).highest(*x_start, *x_end)
                     } else {
-                        highest_connected
+                        highest_connected(s, *phase, *x_start, *x_end)
                     };
-                    let (z, x) = highest(s, *phase, *x_start, *x_end).unwrap_or((NONE, NONE));
+                    let (z, x) = highest.unwrap_or((NONE, NONE));
                     vec![z, x]
                 }
                 Probe::Runup { phase, toe, top } => {
-                    let (z, x) = runup(s, *phase, *toe, *top).unwrap_or((NONE, NONE));
+                    let body = body_of(&mut bodies, s, *phase);
+                    let (z, x) = body.runup(*toe, *top).unwrap_or((NONE, NONE));
                     vec![z, x]
                 }
                 Probe::LayerThickness {
