@@ -6,6 +6,9 @@ use std::f64::consts::PI;
 #[derive(Clone, Copy, Debug)]
 pub struct Quintic<const D: usize> {
     pub h: f64,
+    /// 1/h: the pair list evaluates the kernel for every pair at every fill, and a product
+    /// costs a fraction of a division.
+    inv_h: f64,
     norm: f64,
 }
 
@@ -17,7 +20,11 @@ impl<const D: usize> Quintic<D> {
             3 => 1.0 / (120.0 * PI * h * h * h),
             _ => panic!("quintic kernel defined for 1 ≤ D ≤ 3"),
         };
-        Self { h, norm }
+        Self {
+            h,
+            inv_h: 1.0 / h,
+            norm,
+        }
     }
 
     /// Radius beyond which W vanishes.
@@ -29,7 +36,7 @@ impl<const D: usize> Quintic<D> {
     /// q = r/h, branch-free: which terms vanish varies from pair to pair.
     #[inline]
     fn terms(&self, r: f64) -> [(f64, f64); 3] {
-        let q = r / self.h;
+        let q = r * self.inv_h;
         [3.0, 2.0, 1.0].map(|c: f64| {
             let x = (c - q).max(0.0);
             let x2 = x * x;
@@ -45,7 +52,7 @@ impl<const D: usize> Quintic<D> {
 
     #[inline]
     fn dw_dr_of(&self, [(a, _), (b, _), (c, _)]: [(f64, f64); 3]) -> f64 {
-        self.norm / self.h * (-5.0 * a + 30.0 * b - 75.0 * c)
+        self.norm * self.inv_h * (-5.0 * a + 30.0 * b - 75.0 * c)
     }
 
     pub fn w(&self, r: f64) -> f64 {

@@ -1,5 +1,6 @@
-//! Neighbour search: a uniform cell grid (cells at least the kernel support plus a 1 % skin)
-//! with a parallel counting sort (each task over its own span of cells), filling the CSR pair
+//! Neighbour search: a uniform cell grid (cells at least half the kernel support plus a 1 %
+//! skin, so that the candidates are the 5 × 5 cells around a particle, 6.25 supports² in 2D
+//! where cells of a whole support give 9) with a parallel counting sort (each task over its own span of cells), filling the CSR pair
 //! list (`pair_list`) with the kernel values of every pair and the positions it was filled at,
 //! from which a pair's minimum-image displacement (`domain`) is recomputed where it is used.
 //! Every kernel sum of a step reads this list. Within a
@@ -45,6 +46,12 @@ pub struct Neighbours<const D: usize> {
 
 const CHUNKS_PER_THREAD: usize = 4;
 
+/// Cells per reach (the support and its skin) along an axis: the candidates of a particle are
+/// the cells within `CELLS_PER_REACH` of its own.
+const CELLS_PER_REACH: usize = 2;
+/// Cells per axis of the stencil of candidate cells.
+const STENCIL: usize = 2 * CELLS_PER_REACH + 1;
+
 /// The cells from `first` on that one task of the counting sort counts (then offsets) over.
 #[derive(Debug, Default)]
 struct CellSpan {
@@ -74,8 +81,9 @@ impl<T> SyncPtr<T> {
 }
 
 impl<const D: usize> Neighbours<D> {
-    /// A grid over `domain` with cells no smaller than `support` and its skin. Periodic axes
-    /// need at least three cells so that the minimum image is unique.
+    /// A grid over `domain` with cells no smaller than `support` and its skin over
+    /// `CELLS_PER_REACH`. Periodic axes need at least three supports (`STENCIL` cells and
+    /// more) so that the minimum image is unique and the stencil's offsets never meet.
     pub fn new(domain: Domain<D>, support: f64) -> Result<Self, String> {
         let len = domain.length();
         let mut cells = [1usize; D];
@@ -84,14 +92,15 @@ impl<const D: usize> Neighbours<D> {
             if len[k].is_nan() || len[k] <= 0.0 {
                 return Err(format!("domain has no extent along axis {k}"));
             }
-            let n = (len[k] / (support * (1.0 + SKIN))).floor().max(1.0) as usize;
-            if domain.periodic[k] && n < 3 {
+            let reaches = (len[k] / (support * (1.0 + SKIN))).floor();
+            if domain.periodic[k] && reaches < 3.0 {
                 return Err(format!(
                     "periodic axis {k} is {:.4} long, less than three kernel supports and their skin ({:.4})",
                     len[k],
                     3.0 * support * (1.0 + SKIN)
                 ));
             }
+            let n = (reaches * CELLS_PER_REACH as f64).max(1.0) as usize;
             cells[k] = n;
             cell_size[k] = len[k] / n as f64;
         }
@@ -249,31 +258,35 @@ impl<const D: usize> Neighbours<D> {
                     span.counts[(id - low) as usize] += 1;
                 }
             });
-        // Exclusive prefix over (cell, chunk), so that the sort is stable: cells in order and,
-        // within a cell, the chunks whose spans hold it in chunk order.
-        let mut by_first: Vec<usize> = (0..spans.len()).collect();
-        by_first.sort_by_key(|&k| spans[k].first);
-        let mut starting = by_first.into_iter().peekable();
-        let mut open: Vec<usize> = Vec::new();
+        // The particles of each cell, then their exclusive prefix: where each cell starts.
         self.cell_start.clear();
         self.cell_start.resize(ncells + 1, 0);
-        let mut running = 0u32;
-        for cell in 0..ncells {
-            self.cell_start[cell] = running;
-            while let Some(k) = starting.next_if(|&k| spans[k].first as usize == cell) {
-                let at = open.partition_point(|&o| o < k);
-                open.insert(at, k);
-            }
-            open.retain(|&k| spans[k].first as usize + spans[k].counts.len() > cell);
-            for &k in &open {
-                let span = &mut spans[k];
-                let slot = &mut span.counts[cell - span.first as usize];
-                let count = *slot;
-                *slot = running;
-                running += count;
+        for span in &spans {
+            let cells = &mut self.cell_start[span.first as usize..][..span.counts.len()];
+            for (total, &count) in cells.iter_mut().zip(&span.counts) {
+                *total += count;
             }
         }
-        self.cell_start[ncells] = running;
+        let mut running = 0u32;
+        for start in self.cell_start.iter_mut() {
+            let count = *start;
+            *start = running;
+            running += count;
+        }
+        // Within a cell, each chunk's particles follow those of the chunks before it (so that
+        // the sort is stable): the chunks in order take their offsets from the cell's next
+        // free slot, which `cell_start` holds meanwhile; that leaves each cell's entry at the
+        // next cell's start, and one shift restores the starts.
+        for span in spans.iter_mut() {
+            let next = &mut self.cell_start[span.first as usize..][..span.counts.len()];
+            for (next, slot) in next.iter_mut().zip(span.counts.iter_mut()) {
+                let count = *slot;
+                *slot = *next;
+                *next += count;
+            }
+        }
+        self.cell_start.copy_within(0..ncells, 1);
+        self.cell_start[0] = 0;
         self.sorted.resize(n, 0);
         let out = SyncPtr(self.sorted.as_mut_ptr());
         let out = &out;
@@ -297,7 +310,7 @@ impl<const D: usize> Neighbours<D> {
     /// Calls `visit(j)` for every particle in the cells around `p` (each j once), cell by cell
     /// with axis 0 fastest. Axis 0 is the fastest-varying in the linear cell index, so the
     /// cells of one row are one run of `sorted` unless the row wraps around a periodic axis.
-    /// Periodic axes have at least three cells (`new`), so the three offsets never meet.
+    /// Periodic axes have more than `STENCIL` cells (`new`), so the offsets never meet.
     #[inline]
     fn for_each_candidate(&self, p: &Vector<D>, mut visit: impl FnMut(usize)) {
         let c = self.cell_coords(p);
@@ -318,17 +331,19 @@ impl<const D: usize> Neighbours<D> {
                 visit(self.sorted[s as usize] as usize);
             }
         };
-        let row_xs: [Option<usize>; 3] = std::array::from_fn(|o| neighbour_coord(0, o as i64 - 1));
-        let rows = 3usize.pow(D as u32 - 1);
+        let offset = |o: usize| o as i64 - CELLS_PER_REACH as i64;
+        let row_xs: [Option<usize>; STENCIL] =
+            std::array::from_fn(|o| neighbour_coord(0, offset(o)));
+        let rows = STENCIL.pow(D as u32 - 1);
         'rows: for row in 0..rows {
             let mut rem = row;
             let mut coords = [0usize; D];
             for (k, coord) in coords.iter_mut().enumerate().skip(1) {
-                match neighbour_coord(k, (rem % 3) as i64 - 1) {
+                match neighbour_coord(k, offset(rem % STENCIL)) {
                     Some(v) => *coord = v,
                     None => continue 'rows,
                 }
-                rem /= 3;
+                rem /= STENCIL;
             }
             // The row's cell at x = 0.
             let row_start = self.linear(&coords);
@@ -359,7 +374,8 @@ impl<const D: usize> Neighbours<D> {
         let reach2 = (kernel.support() * (1.0 + SKIN)).powi(2);
         // An axis of one cell holds every particle of its range, however short.
         debug_assert!((0..D).all(|k| self.cells[k] == 1
-            || self.cell_size[k] >= kernel.support() * (1.0 + SKIN) * (1.0 - 1e-12)));
+            || self.cell_size[k] * CELLS_PER_REACH as f64
+                >= kernel.support() * (1.0 + SKIN) * (1.0 - 1e-12)));
         let domain = self.domain;
         let mut found = std::mem::take(&mut self.found);
         found.resize_with(n.div_ceil(PAIR_CHUNK), Vec::new);
@@ -445,8 +461,8 @@ impl<const D: usize> Neighbours<D> {
                             // Safety: slots offsets[i]..offsets[i+1] belong to particle i alone.
                             unsafe {
                                 nb.write(slot, j);
-                                w.write(slot, kernel_w);
-                                f.write(slot, kernel_f);
+                                w.write(slot, kernel_w as f32);
+                                f.write(slot, kernel_f as f32);
                             }
                             slot += 1;
                         }
@@ -530,7 +546,7 @@ mod tests {
                 got.sort();
                 assert_eq!(&got, expected, "particle {i}, periodic {periodic:?}");
             }
-            // r_ij is the minimum image at the positions of the fill, F its kernel factor; the
+            // r_ij is the minimum image at the positions of the fill, F its kernel factor (stored in single precision); the
             // pairs across a periodic boundary are among them.
             let mut across = 0;
             for i in 0..pos.len() {
@@ -538,7 +554,7 @@ mod tests {
                     let j = nb.pairs.neighbour[k] as usize;
                     let r = nb.pairs.rij(i, k);
                     assert_eq!(r, domain.displacement(&pos[i], &pos[j]));
-                    assert_eq!(nb.pairs.f[k], kernel.f(r.norm()));
+                    assert_eq!(nb.pairs.f(k), f64::from(kernel.f(r.norm()) as f32));
                     across += usize::from(r != pos[i] - pos[j]);
                 }
             }
@@ -591,7 +607,7 @@ mod tests {
                     .map(|k| {
                         (
                             p.neighbour[k],
-                            [p.rij(i, k)[0], p.rij(i, k)[1], p.w[k], p.f[k]],
+                            [p.rij(i, k)[0], p.rij(i, k)[1], p.w(k), p.f(k)],
                         )
                     })
                     .collect();

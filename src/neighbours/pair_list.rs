@@ -18,10 +18,12 @@ pub struct PairList<const D: usize> {
     /// Whether any axis is periodic: else r_ij is a plain difference (the minimum image's
     /// checks, at every use of every pair, cost more than the difference itself).
     periodic: bool,
-    /// W(r_ij).
-    pub w: Vec<f64>,
-    /// F(r_ij) = (dW/dr)/r, so that ∇_i W_ij = F r_ij.
-    pub f: Vec<f64>,
+    /// W(r_ij) of every pair, stored in single precision (`w`): 4 bytes a pair less to write
+    /// at every fill and to read at every kernel sum, for a relative rounding of 6 × 10⁻⁸,
+    /// far below the kernel sums' own error.
+    pub(super) w: Vec<f32>,
+    /// F(r_ij) = (dW/dr)/r, so that ∇_i W_ij = F r_ij, in single precision as `w`.
+    pub(super) f: Vec<f32>,
 }
 
 impl<const D: usize> PairList<D> {
@@ -48,6 +50,18 @@ impl<const D: usize> PairList<D> {
         } else {
             *a - *b
         }
+    }
+
+    /// W(r_ij) of pair slot k.
+    #[inline(always)]
+    pub fn w(&self, k: usize) -> f64 {
+        f64::from(self.w[k])
+    }
+
+    /// F(r_ij) = (dW/dr)/r of pair slot k: ∇_i W_ij = F r_ij.
+    #[inline(always)]
+    pub fn f(&self, k: usize) -> f64 {
+        f64::from(self.f[k])
     }
 
     #[inline]

@@ -41,7 +41,7 @@ pub fn divergence_of_position<const D: usize>(
         for k in pairs.range(i) {
             let j = pairs.neighbour[k] as usize;
             if fills(p, j) {
-                s -= p.volume[j] * pairs.f[k] * pairs.rij(i, k).norm_squared();
+                s -= p.volume[j] * pairs.f(k) * pairs.rij(i, k).norm_squared();
             }
         }
         *div = s;
@@ -100,7 +100,7 @@ pub fn outward_normal<const D: usize>(
     let mut n = Vector::zero();
     for k in pairs.range(i) {
         let j = pairs.neighbour[k] as usize;
-        n -= pairs.rij(i, k) * (p.volume[j] * pairs.f[k]);
+        n -= pairs.rij(i, k) * (p.volume[j] * pairs.f(k));
     }
     n.normalized_or_zero()
 }

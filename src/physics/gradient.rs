@@ -35,7 +35,7 @@ pub fn correction_matrices<const D: usize>(
             }
             let r = pairs.rij(i, k);
             // r_ji ⊗ ∇_i W_ij = −F r_ij ⊗ r_ij
-            m = m.add(&r.outer(&r).scale(-p.volume[j] * pairs.f[k]));
+            m = m.add(&r.outer(&r).scale(-p.volume[j] * pairs.f(k)));
         }
         *l = if m.determinant() > MIN_MOMENT_DETERMINANT {
             m.inverse().unwrap_or_else(Matrix::identity)
@@ -53,7 +53,7 @@ pub fn corrected_grad<const D: usize>(
     i: usize,
     k: usize,
 ) -> Vector<D> {
-    l.mul_vec(&(pairs.rij(i, k) * pairs.f[k]))
+    l.mul_vec(&(pairs.rij(i, k) * pairs.f(k)))
 }
 
 /// ∇v for a vector field: out[i][a][b] = ∂v_a/∂x_b, using `value_of(j)` for neighbour values.

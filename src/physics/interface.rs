@@ -121,7 +121,7 @@ pub fn locate<const D: usize>(s: &mut State<D>, pairs: &PairList<D>, dt: f64) {
                 for k in pairs.range(w) {
                     let j = pairs.neighbour[k] as usize;
                     if p.kind[j] == Kind::Fluid {
-                        let wj = p.volume[j] * pairs.w[k];
+                        let wj = p.volume[j] * pairs.w(k);
                         weight[p.phase[j] as usize] += wj;
                         mass[p.phase[j] as usize] += wj * p.density[j];
                     }
@@ -155,7 +155,7 @@ pub fn locate<const D: usize>(s: &mut State<D>, pairs: &PairList<D>, dt: f64) {
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
                 let Some(phase_j) = phase_of(j) else { continue };
-                let wj = p.volume[j] * pairs.w[k];
+                let wj = p.volume[j] * pairs.w(k);
                 total += wj;
                 if phase_j == phase {
                     own += wj;

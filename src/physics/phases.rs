@@ -103,7 +103,7 @@ pub fn smooth<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
                 if p.kind[j] != Kind::Fluid {
                     continue;
                 }
-                let wj = p.volume[j] * pairs.w[k];
+                let wj = p.volume[j] * pairs.w(k);
                 weight += wj;
                 rho += wj * p.density[j];
                 if blends {
@@ -146,7 +146,7 @@ pub fn smooth<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) {
                         g += pairs.rij(i, k)
                             * (p.volume[j]
                                 * (p.smoothed_density[j] - p.smoothed_density[i])
-                                * pairs.f[k]);
+                                * pairs.f(k));
                     }
                 }
             }

@@ -87,7 +87,7 @@ pub fn volume_fraction<const D: usize>(
         + pairs
             .range(i)
             .filter(|&k| fills(p, pairs.neighbour[k] as usize))
-            .map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k])
+            .map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w(k))
             .sum::<f64>()
 }
 
@@ -215,7 +215,7 @@ fn wall_row<const D: usize>(
     let total: f64 = pairs
         .range(w)
         .filter(|&k| p.kind[pairs.neighbour[k] as usize] == Kind::Fluid)
-        .map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w[k])
+        .map(|k| p.volume[pairs.neighbour[k] as usize] * pairs.w(k))
         .sum();
     entries.push((r as u32, 1.0));
     // Each fluid neighbour continues its pressure to the wall with the density of the path
@@ -226,7 +226,7 @@ fn wall_row<const D: usize>(
         .filter(|&k| p.kind[pairs.neighbour[k] as usize] == Kind::Fluid)
         .map(|k| {
             let f = pairs.neighbour[k] as usize;
-            p.volume[f] * pairs.w[k] * p.smoothed_density[f]
+            p.volume[f] * pairs.w(k) * p.smoothed_density[f]
         })
         .sum::<f64>()
         / total;
@@ -234,7 +234,7 @@ fn wall_row<const D: usize>(
     for k in pairs.range(w) {
         let f = pairs.neighbour[k] as usize;
         if p.kind[f] == Kind::Fluid {
-            let weight = p.volume[f] * pairs.w[k] / total;
+            let weight = p.volume[f] * pairs.w(k) / total;
             entries.push((row_of[f], -weight));
             let path = match mode {
                 // Density at the midpoint of the path from f to the wall, from f's ρ̃ and ∇ρ̃.
@@ -263,7 +263,7 @@ fn density_free_laplacian<const D: usize>(
     eta2: f64,
 ) -> f64 {
     let r2 = pairs.rij(i, k).norm_squared();
-    -p.volume[j] * 2.0 * pairs.f[k] * r2 / (r2 + eta2)
+    -p.volume[j] * 2.0 * pairs.f(k) * r2 / (r2 + eta2)
 }
 
 /// ∇·u* over fluid neighbours, plus the approach of the fluid toward walls: a wall neighbour j
@@ -326,7 +326,7 @@ fn wall_pressure_gradient<const D: usize>(
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
                 if p.kind[j] == Kind::Fluid {
-                    let w = p.volume[j] * pairs.w[k];
+                    let w = p.volume[j] * pairs.w(k);
                     wsum += w;
                     rho += w * p.smoothed_density[j];
                     vel += (u[j] - p.velocity[j]) * w;
@@ -445,27 +445,33 @@ impl<const D: usize> Ppe<D> {
             }
             // The density-free Shao & Lo coefficients ρ_ij a_ij ≥ 0 and their first moment
             // B_i = Σ ρ_ij a_ij r_ij, which is non-zero where the support is truncated (free
-            // surface); a_ij itself divides by ρ_ij once, in the second loop.
+            // surface); a_ij itself divides by ρ_ij once, in the second loop. The first loop
+            // leaves (pair slot, coefficient) in `entries` for the second to turn into
+            // (column, value).
+            let first = entries.len();
             let mut moment = Vector::<D>::zero();
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
                 if !fills(p, j) {
                     continue;
                 }
-                moment += pairs.rij(i, k) * density_free_laplacian(p, pairs, i, j, k, eta2);
+                let coefficient = density_free_laplacian(p, pairs, i, j, k, eta2);
+                moment += pairs.rij(i, k) * coefficient;
+                entries.push((k as u32, coefficient));
             }
-            for k in pairs.range(i) {
+            // The diagonal's slot, where its column falls among the others (they come in
+            // nearly ascending order), so that the row needs little sorting.
+            let mut diagonal_at = None;
+            for (e, entry) in entries.iter_mut().enumerate().skip(first) {
+                let (k, coefficient) = (entry.0 as usize, entry.1);
                 let j = pairs.neighbour[k] as usize;
-                if !fills(p, j) {
-                    continue;
-                }
                 // Consistency correction: subtracting B_i·(∇p/ρ)_i, with B_i the first moment
                 // of the density-free coefficients and (∇p/ρ)_i written in the same unknowns
                 // (the pressure-gradient operator), makes the operator exact for linear p, so
                 // a hydrostatic field is a discrete solution up to the free surface. B_i
                 // vanishes in a full support, so at a density interface in the bulk the rows
                 // keep the flux form ∇·(∇p/ρ).
-                let a = (density_free_laplacian(p, pairs, i, j, k, eta2)
+                let a = (coefficient
                     + p.volume[j] * moment.dot(&corrected_grad(&l[i], pairs, i, k)))
                     / pair_density(p, pairs, mode, i, k);
                 let (col, offset) = if p.kind[j] == Kind::Dummy {
@@ -476,19 +482,22 @@ impl<const D: usize> Ppe<D> {
                 };
                 diag += a;
                 rhs += a * offset;
-                entries.push((col, -a));
+                *entry = (col, -a);
+                if diagonal_at.is_none() && col > r as u32 {
+                    diagonal_at = Some(e);
+                }
             }
             // Near-surface ramp (Chow et al. 2018, method-notes 16b): across the band above the
             // free-surface threshold, scale the couplings and the source so that pressure blends
             // smoothly from the surface value 0 instead of jumping at the threshold.
             let ramp = surface_ramp(p.div_position[i], threshold, band);
             if ramp < 1.0 {
-                for e in entries.iter_mut() {
+                for e in entries[first..].iter_mut() {
                     e.1 *= ramp;
                 }
                 rhs *= ramp;
             }
-            entries.push((r as u32, diag));
+            entries.insert(diagonal_at.unwrap_or(entries.len()), (r as u32, diag));
             rhs
         };
 

@@ -32,7 +32,7 @@ pub enum GradientReference {
 /// PPE and the pressure gradient keeps a layered fluid at rest where the endpoint mean would
 /// not. One phase: ρ̃ is uniform and this is ρ. With `InterfaceDensity::Sharp`, the sharp
 /// layered density's path mean instead (`interface::sharp_path_density`).
-#[inline]
+#[inline(always)]
 pub(crate) fn pair_density<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
@@ -70,17 +70,16 @@ pub(crate) fn correct_velocity<const D: usize>(
     u_star: &[Vector<D>],
     dt: f64,
 ) {
-    let new: Vec<Vector<D>> = (0..p.len())
-        .into_par_iter()
+    // In place: the pressure gradient reads no velocity.
+    let mut velocity = std::mem::take(&mut p.velocity);
+    let rest = &*p;
+    velocity
+        .par_iter_mut()
         .with_min_len(256)
-        .map(|i| {
-            if p.kind[i] != Kind::Fluid {
-                return p.velocity[i];
-            }
-            u_star[i] - pressure_gradient(p, pairs, l, forms, i) * dt
-        })
-        .collect();
-    p.velocity = new;
+        .enumerate()
+        .filter(|(i, _)| rest.kind[*i] == Kind::Fluid)
+        .for_each(|(i, u)| *u = u_star[i] - pressure_gradient(rest, pairs, l, forms, i) * dt);
+    p.velocity = velocity;
 }
 
 /// Pressure gradient ∇p/ρ of fluid particle i over its filled neighbours:

@@ -32,8 +32,8 @@ pub fn reset<const D: usize>(s: &mut State<D>, pairs: &PairList<D>) -> usize {
             for k in pairs.range(i) {
                 let j = pairs.neighbour[k] as usize;
                 if j != i && p.kind[j] == Kind::Fluid {
-                    sum += p.velocity[j] * pairs.w[k];
-                    weight += pairs.w[k];
+                    sum += p.velocity[j] * pairs.w(k);
+                    weight += pairs.w(k);
                     count += 1;
                 }
             }

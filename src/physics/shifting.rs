@@ -61,7 +61,7 @@ pub fn interface_normal<const D: usize>(
     for k in pairs.range(i) {
         let j = pairs.neighbour[k] as usize;
         if p.kind[j] == Kind::Fluid && p.phase[j] != p.phase[i] {
-            g += pairs.rij(i, k) * (p.volume[j] * pairs.f[k]);
+            g += pairs.rij(i, k) * (p.volume[j] * pairs.f(k));
             any = true;
         }
     }
@@ -84,8 +84,8 @@ fn shift_of<const D: usize>(
     let mut grad_c = Vector::zero();
     for k in pairs.range(i) {
         let j = pairs.neighbour[k] as usize;
-        let tensile = 1.0 + st.shifting_tensile_r * (pairs.w[k] / w_dx).powi(st.shifting_tensile_n);
-        grad_c += pairs.rij(i, k) * (p.volume[j] * tensile * pairs.f[k]);
+        let tensile = 1.0 + st.shifting_tensile_r * (pairs.w(k) / w_dx).powi(st.shifting_tensile_n);
+        grad_c += pairs.rij(i, k) * (p.volume[j] * tensile * pairs.f(k));
     }
     let d0 = st.shifting_d0_h2 * h * h;
     let speed = match st.shifting_speed {

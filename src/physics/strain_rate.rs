@@ -129,7 +129,7 @@ fn fit<const D: usize>(
         if condition == Some(WallCondition::LogLaw) {
             continue;
         }
-        let weight = p.volume[j] * pairs.w[k] / r.norm_squared();
+        let weight = p.volume[j] * pairs.w(k) / r.norm_squared();
         let du = if condition == Some(WallCondition::NoSlip) {
             // The velocity continued through the wall (Morris et al. 1997), as the viscous term
             // sees it: a plain wall velocity at the dummies would halve the shear at the wall.

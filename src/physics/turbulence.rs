@@ -229,7 +229,7 @@ fn sources_of<const D: usize>(
             continue;
         }
         let r = pairs.rij(i, q);
-        wall_gradient += r * (pairs.f[q] * p.volume[j]);
+        wall_gradient += r * (pairs.f(q) * p.volume[j]);
         if p.kind[j] == Kind::Wall {
             let n = p.wall_normal[j];
             let y = wall_distance(r + (p.position[j] - p.wall_point[j]), n, s.settings.dx);
@@ -391,7 +391,7 @@ impl<const D: usize> Solve<D> {
                             continue;
                         }
                         let r2 = pairs.rij(i, q).norm_squared();
-                        let shape = -pairs.f[q] * r2 / (r2 + eta2) * volume[j];
+                        let shape = -pairs.f(q) * r2 / (r2 + eta2) * volume[j];
                         let gamma = nu
                             + laminar_nu[j]
                             + (src.eddy_viscosity + sources[j].eddy_viscosity) / sigma;

@@ -73,7 +73,7 @@ fn morris_couplings<const D: usize>(
         let j = pairs.neighbour[k] as usize;
         let r2 = pairs.rij(i, k).norm_squared();
         // −(r·∇W)/(r² + η²) ≥ 0
-        let shape = -pairs.f[k] * r2 / (r2 + eta2);
+        let shape = -pairs.f(k) * r2 / (r2 + eta2);
         match p.kind[j] {
             Kind::Fluid => {
                 let c = p.volume[j] * 2.0 * pair_viscosity(mu_i, p.viscosity[j]) / rho_i * shape;
@@ -150,7 +150,7 @@ fn stress_divergence<const D: usize>(
             } else {
                 rho_i
             };
-        a += tau_i.add(&tau_j).mul_vec(&(pairs.rij(i, k) * pairs.f[k])) * mass;
+        a += tau_i.add(&tau_j).mul_vec(&(pairs.rij(i, k) * pairs.f(k))) * mass;
     }
     a
 }

@@ -54,7 +54,7 @@ pub fn run(fast: bool) -> Result<Report> {
     free_surface::divergence_of_position(&p, pairs, &mut div);
     let centre = index(n, [12, 12]);
     let top = |below: usize| index(n, [12, n - 1 - below]);
-    let shepard = |i: usize| pairs.range(i).map(|k| pairs.w[k]).sum::<f64>() + kernel.w(0.0);
+    let shepard = |i: usize| pairs.range(i).map(|k| pairs.w(k)).sum::<f64>() + kernel.w(0.0);
     relative(&mut r, "sum V W (interior)", shepard(centre), 0.99995);
     relative(&mut r, "sum V W (surface)", shepard(top(0)), 0.7151);
     relative(&mut r, "div r (interior)", div[centre], 2.0012);
@@ -75,7 +75,7 @@ pub fn run(fast: bool) -> Result<Report> {
             .map(|k| {
                 let j = pairs.neighbour[k] as usize;
                 let r2 = pairs.rij(centre, k).norm_squared();
-                2.0 * (f(&p.position[centre]) - f(&p.position[j])) * pairs.f[k] * r2 / (r2 + eta2)
+                2.0 * (f(&p.position[centre]) - f(&p.position[j])) * pairs.f(k) * r2 / (r2 + eta2)
             })
             .sum::<f64>()
     };
@@ -96,7 +96,7 @@ pub fn run(fast: bool) -> Result<Report> {
         .range(centre)
         .map(|k| {
             (p.position[pairs.neighbour[k] as usize][0] - p.position[centre][0])
-                * pairs.f[k]
+                * pairs.f(k)
                 * pairs.rij(centre, k)[0]
         })
         .sum();
@@ -106,7 +106,7 @@ pub fn run(fast: bool) -> Result<Report> {
     let g_top = gradient::scalar_gradient(&p, pairs, &l, |j| Some(p.position[j][0]), top(0));
     relative(&mut r, "grad x, corrected, at the surface", g_top[0], 1.0);
     let grad_c: Vector<2> = pairs.range(top(0)).fold(Vector::zero(), |acc, k| {
-        acc + pairs.rij(top(0), k) * pairs.f[k]
+        acc + pairs.rij(top(0), k) * pairs.f(k)
     });
     relative(
         &mut r,

@@ -21,9 +21,9 @@ pub fn mixed_count<const D: usize>(p: &Particles<D>, pairs: &PairList<D>) -> usi
                 let j = pairs.neighbour[k] as usize;
                 if p.kind[j] == Kind::Fluid {
                     if p.phase[j] == p.phase[i] {
-                        own += pairs.w[k];
+                        own += pairs.w(k);
                     } else {
-                        other += pairs.w[k];
+                        other += pairs.w(k);
                     }
                 }
             }
