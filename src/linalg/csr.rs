@@ -378,11 +378,13 @@ fn sort_nearly_sorted(e: &mut [(u32, f64)]) {
     let mut moves = 0;
     for k in 1..e.len() {
         let entry = e[k];
-        let mut at = k;
-        while at > 0 && e[at - 1].0 > entry.0 {
-            e[at] = e[at - 1];
-            at -= 1;
+        if e[k - 1].0 <= entry.0 {
+            continue;
         }
+        // After the equal columns before it (stable), by bisection and one move of the
+        // entries it passes: a row's diagonal, pushed last, passes half the row.
+        let at = e[..k].partition_point(|x| x.0 <= entry.0);
+        e.copy_within(at..k, at + 1);
         e[at] = entry;
         moves += k - at;
         if moves > MOVES_PER_ENTRY * e.len() {
