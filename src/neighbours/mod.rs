@@ -1,11 +1,11 @@
 //! Neighbour search: a uniform cell grid (cells at least half the kernel support plus a 1 %
 //! skin, so that the candidates are the 5 × 5 cells around a particle, 6.25 supports² in 2D
-//! where cells of a whole support give 9) with a parallel counting sort (each task over its own span of cells), filling the CSR pair
-//! list (`pair_list`) with the kernel values of every pair and the positions it was filled at,
-//! from which a pair's minimum-image displacement (`domain`) is recomputed where it is used.
-//! Every kernel sum of a step reads this list. Within a
-//! step the list at rⁿ⁺¹ is refreshed from the pairs the scan at r* kept, without a second scan
-//! of the cells.
+//! where cells of a whole support give 9) with a parallel counting sort (each task over its
+//! own span of cells), filling the CSR pair list (`pair_list`) with the kernel values of every
+//! pair and the positions it was filled at, from which a pair's minimum-image displacement
+//! (`domain`) is recomputed where it is used. Every kernel sum of a step reads this list.
+//! Within a step the list at rⁿ⁺¹ is refreshed from the pairs the scan at r* kept, without a
+//! second scan of the cells.
 
 mod domain;
 mod pair_list;

@@ -18,9 +18,9 @@ pub struct PairList<const D: usize> {
     /// Whether any axis is periodic: else r_ij is a plain difference (the minimum image's
     /// checks, at every use of every pair, cost more than the difference itself).
     periodic: bool,
-    /// W(r_ij) of every pair, stored in single precision (`w`): 4 bytes a pair less to write
-    /// at every fill and to read at every kernel sum, for a relative rounding of 6 × 10⁻⁸,
-    /// far below the kernel sums' own error.
+    /// W(r_ij) of every pair, in single precision (read as f64 by `w(k)`): 4 bytes a pair
+    /// less to write at every fill and to read at every kernel sum, for a relative rounding of
+    /// 6 × 10⁻⁸, far below the kernel sums' own error.
     pub(super) w: Vec<f32>,
     /// F(r_ij) = (dW/dr)/r, so that ∇_i W_ij = F r_ij, in single precision as `w`.
     pub(super) f: Vec<f32>,
