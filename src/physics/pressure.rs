@@ -459,10 +459,7 @@ impl<const D: usize> Ppe<D> {
                 moment += pairs.rij(i, k) * coefficient;
                 entries.push((k as u32, coefficient));
             }
-            // The diagonal's slot, where its column falls among the others (they come in
-            // nearly ascending order), so that the row needs little sorting.
-            let mut diagonal_at = None;
-            for (e, entry) in entries.iter_mut().enumerate().skip(first) {
+            for entry in entries[first..].iter_mut() {
                 let (k, coefficient) = (entry.0 as usize, entry.1);
                 let j = pairs.neighbour[k] as usize;
                 // Consistency correction: subtracting B_i·(∇p/ρ)_i, with B_i the first moment
@@ -483,9 +480,6 @@ impl<const D: usize> Ppe<D> {
                 diag += a;
                 rhs += a * offset;
                 *entry = (col, -a);
-                if diagonal_at.is_none() && col > r as u32 {
-                    diagonal_at = Some(e);
-                }
             }
             // Near-surface ramp (Chow et al. 2018, method-notes 16b): across the band above the
             // free-surface threshold, scale the couplings and the source so that pressure blends
@@ -497,7 +491,7 @@ impl<const D: usize> Ppe<D> {
                 }
                 rhs *= ramp;
             }
-            entries.insert(diagonal_at.unwrap_or(entries.len()), (r as u32, diag));
+            entries.push((r as u32, diag));
             rhs
         };
 
