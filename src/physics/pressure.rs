@@ -616,32 +616,27 @@ impl<const D: usize> Ppe<D> {
         }
     }
 
+    /// Every fluid and wall particle takes its row's solution; a dummy, its wall particle's
+    /// (every wall particle has a row) plus the Neumann offset, written in place.
     fn write_pressures(&self, p: &mut Particles<D>) {
-        let n = p.len();
-        for i in 0..n {
-            let r = self.row_of[i];
-            if r != NO_ROW {
-                p.pressure[i] = self.solution[r as usize];
-            }
-        }
-        let dummy: Vec<f64> = (0..n)
-            .into_par_iter()
-            .map(|d| {
-                if p.kind[d] != Kind::Dummy {
-                    return 0.0;
+        let mut pressure = std::mem::take(&mut p.pressure);
+        let particles = &*p;
+        pressure
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, value)| match self.row_of[i] {
+                NO_ROW if particles.kind[i] == Kind::Dummy => {
+                    let w = particles.wall_owner[i] as usize;
+                    *value = if particles.free_surface[w] {
+                        0.0
+                    } else {
+                        self.solution[self.row_of[w] as usize]
+                            + walls::dummy_pressure_offset(particles, i, &self.wall_gradient)
+                    };
                 }
-                let w = p.wall_owner[d] as usize;
-                if p.free_surface[w] {
-                    0.0
-                } else {
-                    p.pressure[w] + walls::dummy_pressure_offset(p, d, &self.wall_gradient)
-                }
-            })
-            .collect();
-        for ((pressure, kind), value) in p.pressure.iter_mut().zip(&p.kind).zip(dummy) {
-            if *kind == Kind::Dummy {
-                *pressure = value;
-            }
-        }
+                NO_ROW => {}
+                r => *value = self.solution[r as usize],
+            });
+        p.pressure = pressure;
     }
 }
