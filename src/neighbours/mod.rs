@@ -546,8 +546,8 @@ mod tests {
                 got.sort();
                 assert_eq!(&got, expected, "particle {i}, periodic {periodic:?}");
             }
-            // r_ij is the minimum image at the positions of the fill, F its kernel factor (stored in single precision); the
-            // pairs across a periodic boundary are among them.
+            // r_ij is the minimum image at the positions of the fill, F its kernel factor
+            // (stored in single precision); the pairs across a periodic boundary are among them.
             let mut across = 0;
             for i in 0..pos.len() {
                 for k in nb.pairs.range(i) {
