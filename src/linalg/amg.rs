@@ -215,7 +215,7 @@ fn jacobi_of(a: &CsrMatrix) -> (Vec<f64>, f64) {
         .into_par_iter()
         .map(|r| {
             let (s, e) = (a.row_start[r] as usize, a.row_start[r + 1] as usize);
-            a.val[s..e].iter().map(|v| v.abs()).sum::<f64>() * inv_diag[r].abs()
+            a.val[s..e].iter().map(|v| f64::from(v.abs())).sum::<f64>() * inv_diag[r].abs()
         })
         .reduce(|| 0.0, f64::max);
     (inv_diag, 4.0 / (3.0 * rho.max(1.0)))
@@ -233,7 +233,7 @@ fn aggregates(a: &CsrMatrix, inv_diag: &[f64]) -> (Vec<u32>, usize) {
         (s..e).filter_map(move |k| {
             let c = a.col[k] as usize;
             let scale = (inv_diag[r] * inv_diag[c]).abs().sqrt();
-            (c != r && a.val[k].abs() * scale > STRENGTH).then_some(c)
+            (c != r && f64::from(a.val[k].abs()) * scale > STRENGTH).then_some(c)
         })
     };
     let mut aggregate = vec![NONE; n];
@@ -295,7 +295,7 @@ fn smoothed_prolongation(
         for k in s..e {
             let c = a.col[k] as usize;
             if aggregate[c] != u32::MAX {
-                row.add(aggregate[c], -omega * inv_diag[r] * a.val[k]);
+                row.add(aggregate[c], -omega * inv_diag[r] * f64::from(a.val[k]));
             }
         }
     });
@@ -311,14 +311,19 @@ fn truncated(p: &CsrMatrix, fraction: f64) -> CsrMatrix {
     for r in 0..p.rows() {
         let (s, e) = (p.row_start[r] as usize, p.row_start[r + 1] as usize);
         let vals = &p.val[s..e];
-        let largest = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let total: f64 = vals.iter().sum();
-        let kept: f64 = vals.iter().filter(|v| v.abs() >= fraction * largest).sum();
+        let largest = vals.iter().fold(0.0f64, |m, &v| m.max(f64::from(v.abs())));
+        let total: f64 = vals.iter().map(|&v| f64::from(v)).sum();
+        let keep = |v: f32| f64::from(v.abs()) >= fraction * largest;
+        let kept: f64 = vals
+            .iter()
+            .filter(|&&v| keep(v))
+            .map(|&v| f64::from(v))
+            .sum();
         let scale = if kept != 0.0 { total / kept } else { 1.0 };
         for k in s..e {
-            if p.val[k].abs() >= fraction * largest {
+            if keep(p.val[k]) {
                 out.col.push(p.col[k]);
-                out.val.push(p.val[k] * scale);
+                out.val.push((f64::from(p.val[k]) * scale) as f32);
             }
         }
         out.row_start.push(out.col.len() as u32);
@@ -332,7 +337,7 @@ impl Coarsest {
         let mut lu = vec![0.0; n * n];
         for r in 0..n {
             for k in a.row_start[r] as usize..a.row_start[r + 1] as usize {
-                lu[r * n + a.col[k] as usize] += a.val[k];
+                lu[r * n + a.col[k] as usize] += f64::from(a.val[k]);
             }
         }
         let mut pivot: Vec<usize> = (0..n).collect();

@@ -447,7 +447,7 @@ mod tests {
         let a = laplacian(60, 0.1);
         let mut next = a.clone();
         for (k, v) in next.val.iter_mut().enumerate() {
-            *v *= 1.0 + 0.1 * ((k * 37 % 11) as f64 / 10.0 - 0.5);
+            *v *= 1.0 + 0.1 * ((k * 37 % 11) as f32 / 10.0 - 0.5);
         }
         for k in next.row_start[1000] as usize..next.row_start[1001] as usize {
             next.val[k] = if next.col[k] == 1000 { 1.0 } else { 0.0 };

@@ -8,7 +8,15 @@ use rayon::prelude::*;
 pub struct CsrMatrix {
     pub row_start: Vec<u32>,
     pub col: Vec<u32>,
-    pub val: Vec<f64>,
+    /// Entry values in single precision: at 10⁶ particles the solve streams the matrix from
+    /// memory six times an iteration, and 8 bytes an entry instead of 12 is a third less to read.
+    /// Every product is summed in double precision.
+    pub val: Vec<f32>,
+    /// Per row of an assembled matrix (empty otherwise): what rounding its entries to single
+    /// precision took from the row's sum, added back on the diagonal in double precision. A·1
+    /// is then the builder's row sums: a PPE row's diagonal is −Σ of its couplings, and its
+    /// rounding alone, times a hydrostatic pressure, stirred still water to 0.1 m/s in 16 s.
+    residue: Vec<f64>,
     /// The chunks of `assemble`, kept between assemblies: their sizes place the next one.
     chunks: Vec<RowChunk>,
 }
@@ -28,7 +36,7 @@ struct RowChunk {
     /// Entries written into the region.
     used: usize,
     spill_col: Vec<u32>,
-    spill_val: Vec<f64>,
+    spill_val: Vec<f32>,
     /// The row being built.
     entries: Vec<(u32, f64)>,
 }
@@ -38,7 +46,7 @@ struct RowChunk {
 struct RowPiece {
     lengths: Vec<u32>,
     col: Vec<u32>,
-    val: Vec<f64>,
+    val: Vec<f32>,
 }
 
 impl CsrMatrix {
@@ -113,14 +121,36 @@ impl CsrMatrix {
         let (val_rest, col_rest) = (val4.remainder(), col4.remainder());
         for (v, c) in val4.zip(col4) {
             for l in 0..4 {
-                sums[l] += v[l] * x[c[l] as usize];
+                sums[l] += f64::from(v[l]) * x[c[l] as usize];
             }
         }
         let mut s = (sums[0] + sums[1]) + (sums[2] + sums[3]);
         for (v, &c) in val_rest.iter().zip(col_rest) {
-            s += v * x[c as usize];
+            s += f64::from(*v) * x[c as usize];
+        }
+        if let Some(residue) = self.residue.get(r) {
+            s += residue * x[r];
         }
         s
+    }
+
+    /// Adds v to the diagonal of row r of an assembled matrix (exactly: into its residue).
+    pub fn add_to_diagonal(&mut self, r: usize, v: f64) {
+        self.residue[r] += v;
+    }
+
+    /// Multiplies row r of an assembled matrix by `scale`, its sum exactly (the entries'
+    /// new rounding goes into the residue).
+    pub fn scale_row(&mut self, r: usize, scale: f64) {
+        let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
+        let mut sum = self.residue[r];
+        let mut stored = 0.0;
+        for v in &mut self.val[a..b] {
+            sum += f64::from(*v);
+            *v = (f64::from(*v) * scale) as f32;
+            stored += f64::from(*v);
+        }
+        self.residue[r] = scale * sum - stored;
     }
 
     /// The diagonal (zero where a row has no diagonal entry).
@@ -137,7 +167,8 @@ impl CsrMatrix {
             let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
             *d = (a..b)
                 .find(|&k| self.col[k] as usize == r)
-                .map_or(0.0, |k| self.val[k]);
+                .map_or(0.0, |k| f64::from(self.val[k]))
+                + self.residue.get(r).copied().unwrap_or(0.0);
         });
     }
 
@@ -171,6 +202,8 @@ impl CsrMatrix {
         buffers::resize_within(&mut self.val, total, total, 0.0);
         rhs.clear();
         rhs.resize(rows, R::default());
+        self.residue.clear();
+        self.residue.resize(rows, 0.0);
         let mut regions = Vec::with_capacity(count);
         let (mut col_rest, mut val_rest) = (&mut self.col[..], &mut self.val[..]);
         for c in &self.chunks[..count] {
@@ -183,8 +216,9 @@ impl CsrMatrix {
             .par_iter_mut()
             .zip(regions)
             .zip(rhs.par_chunks_mut(chunk))
+            .zip(self.residue.par_chunks_mut(chunk))
             .enumerate()
-            .for_each(|(c, ((buffer, (col, val)), rhs))| {
+            .for_each(|(c, (((buffer, (col, val)), rhs), residue))| {
                 buffer.lengths.clear();
                 buffer.used = 0;
                 buffer.spill_col.clear();
@@ -195,17 +229,18 @@ impl CsrMatrix {
                     *b = build_row(c * chunk + k, e);
                     sort_nearly_sorted(e);
                     let len = sum_repeats(e);
+                    residue[k] = e[..len].iter().map(|&(_, v)| v - f64::from(v as f32)).sum();
                     let (start, fit) = (buffer.used, len.min(col.len() - buffer.used));
                     let region = col[start..start + fit]
                         .iter_mut()
                         .zip(&mut val[start..start + fit]);
                     for ((c, v), &(column, value)) in region.zip(&e[..fit]) {
-                        (*c, *v) = (column, value);
+                        (*c, *v) = (column, value as f32);
                     }
                     buffer.used += fit;
                     for &(column, value) in &e[fit..len] {
                         buffer.spill_col.push(column);
-                        buffer.spill_val.push(value);
+                        buffer.spill_val.push(value as f32);
                     }
                     buffer.lengths.push(len as u32);
                 }
@@ -303,7 +338,7 @@ impl CsrMatrix {
             row_start,
             col,
             val,
-            chunks: Vec::new(),
+            ..Default::default()
         }
     }
 
@@ -311,9 +346,9 @@ impl CsrMatrix {
     pub fn product(&self, b: &CsrMatrix, b_cols: usize) -> CsrMatrix {
         CsrMatrix::from_rows(self.rows(), b_cols, |r, row| {
             for k in self.row_start[r] as usize..self.row_start[r + 1] as usize {
-                let (j, a) = (self.col[k] as usize, self.val[k]);
+                let (j, a) = (self.col[k] as usize, f64::from(self.val[k]));
                 for m in b.row_start[j] as usize..b.row_start[j + 1] as usize {
-                    row.add(b.col[m], a * b.val[m]);
+                    row.add(b.col[m], a * f64::from(b.val[m]));
                 }
             }
         })
@@ -358,7 +393,7 @@ impl CsrMatrix {
             for (c, &v) in row.iter().enumerate() {
                 if v != 0.0 {
                     m.col.push(c as u32);
-                    m.val.push(v);
+                    m.val.push(v as f32);
                 }
             }
             m.row_start.push(m.col.len() as u32);
@@ -437,12 +472,12 @@ impl RowAccumulator {
     }
 
     /// Appends the row's entries in column order and clears it.
-    fn drain_into(&mut self, col: &mut Vec<u32>, val: &mut Vec<f64>) {
+    fn drain_into(&mut self, col: &mut Vec<u32>, val: &mut Vec<f32>) {
         self.touched.sort_unstable();
         for &c in &self.touched {
             let k = c as usize;
             col.push(c);
-            val.push(self.value[k]);
+            val.push(self.value[k] as f32);
             self.value[k] = 0.0;
             self.seen[k] = false;
         }
@@ -493,6 +528,45 @@ mod tests {
                 assert_eq!(rhs[r], r as f64);
             }
         }
+    }
+
+    #[test]
+    fn single_precision_entries_keep_each_rows_double_precision_sum() {
+        // Laplacian-like rows: couplings that single precision cannot hold, and a diagonal
+        // of minus their sum, as the PPE builds them. A constant field must map to zero.
+        let rows = 500;
+        let coupling = |r: usize, k: usize| 0.1 + 1.0 / (3.0 + (r * 7 + k) as f64);
+        let build = |r: usize, e: &mut Vec<(u32, f64)>| {
+            let mut diagonal = 0.0;
+            for k in 1..=4 {
+                let c = coupling(r, k);
+                e.push((((r + k) % rows) as u32, c));
+                diagonal -= c;
+            }
+            e.push((r as u32, diagonal));
+        };
+        let mut m = CsrMatrix::default();
+        let mut rhs: Vec<()> = Vec::new();
+        m.assemble(rows, &mut rhs, build);
+        let stored: f64 = m.val[..5].iter().map(|&v| f64::from(v)).sum();
+        assert!(
+            stored.abs() > 1e-9,
+            "the test needs rounded entries: {stored:e}"
+        );
+        let (constant, mut y) = (vec![1.0e4; rows], vec![0.0; rows]);
+        m.mul(&constant, &mut y);
+        assert!(y.iter().all(|v| v.abs() < 1e-11), "{:e}", y[0]);
+        // The diagonal reads back in double precision, as minus the stored couplings.
+        let diagonal = -(1..=4)
+            .map(|k| f64::from(coupling(0, k) as f32))
+            .sum::<f64>();
+        assert!((m.diagonal()[0] - diagonal).abs() < 1e-15);
+        // Scaled rows and a shifted diagonal keep their sums exactly too.
+        m.scale_row(3, 1.0 / 7.0);
+        m.add_to_diagonal(4, 0.25);
+        m.mul(&constant, &mut y);
+        assert!(y[3].abs() < 1e-11, "{:e}", y[3]);
+        assert!((y[4] - 0.25e4).abs() < 1e-11, "{:e}", y[4]);
     }
 
     #[test]

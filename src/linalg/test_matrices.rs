@@ -11,7 +11,7 @@ pub fn laplacian(m: usize, skew: f64) -> CsrMatrix {
         let (i, j) = (r % m, r / m);
         let mut push = |c: usize, v: f64| {
             a.col.push(c as u32);
-            a.val.push(v);
+            a.val.push(v as f32);
         };
         if j > 0 {
             push(r - m, -1.0);

@@ -149,13 +149,7 @@ fn regularise_pure_neumann(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &m
     let shift = NEUMANN_REGULARISATION * mean_diagonal;
     for &r in &fluid {
         rhs[r] -= mean_source;
-        let (a, b) = (
-            matrix.row_start[r] as usize,
-            matrix.row_start[r + 1] as usize,
-        );
-        if let Some(k) = (a..b).find(|&k| matrix.col[k] as usize == r) {
-            matrix.val[k] += shift;
-        }
+        matrix.add_to_diagonal(r, shift);
     }
 }
 
@@ -170,7 +164,10 @@ fn scale_algebraic_rows(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &mut 
         .filter(|&r| row_kind[r] == RowKind::Fluid)
         .fold((0.0, 0usize), |(s, n), r| {
             let diagonal = row(r).find(|&k| matrix.col[k] as usize == r);
-            (s + diagonal.map_or(0.0, |k| matrix.val[k]), n + 1)
+            (
+                s + diagonal.map_or(0.0, |k| f64::from(matrix.val[k])),
+                n + 1,
+            )
         });
     if count == 0 || sum.is_nan() || sum <= 0.0 {
         return;
@@ -178,11 +175,7 @@ fn scale_algebraic_rows(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &mut 
     let scale = sum / count as f64;
     for (r, kind) in row_kind.iter().enumerate() {
         if *kind != RowKind::Fluid {
-            let (a, b) = (
-                matrix.row_start[r] as usize,
-                matrix.row_start[r + 1] as usize,
-            );
-            matrix.val[a..b].iter_mut().for_each(|v| *v *= scale);
+            matrix.scale_row(r, scale);
             rhs[r] *= scale;
         }
     }
