@@ -16,6 +16,7 @@ pub struct CsrMatrix {
     /// precision took from the row's sum, added back on the diagonal in double precision. A·1
     /// is then the builder's row sums: a PPE row's diagonal is −Σ of its couplings, and its
     /// rounding alone, times a hydrostatic pressure, stirred still water to 0.1 m/s in 16 s.
+    /// (The multigrid's coarse levels, products of the stored entries, do without it.)
     residue: Vec<f64>,
     /// The chunks of `assemble`, kept between assemblies: their sizes place the next one.
     chunks: Vec<RowChunk>,
@@ -297,21 +298,35 @@ impl CsrMatrix {
         debug_assert_eq!(self.col.len(), total as usize);
     }
 
-    /// Replaces the rows by those of `pieces`, in order.
+    /// Replaces the rows by those of `pieces`, in order. The pieces are copied in parallel
+    /// into arrays sized once: grown piece by piece, the copies of the multigrid set-up's
+    /// matrices were half of that set-up at 10⁶ particles (docs/performance.md).
     fn gather(&mut self, pieces: &[RowPiece]) {
         self.row_start.clear();
         self.row_start.push(0);
-        self.col.clear();
-        self.val.clear();
         let mut total = 0u32;
-        for piece in pieces {
-            for &l in &piece.lengths {
-                total += l;
-                self.row_start.push(total);
-            }
-            self.col.extend_from_slice(&piece.col);
-            self.val.extend_from_slice(&piece.val);
+        for &l in pieces.iter().flat_map(|piece| &piece.lengths) {
+            total += l;
+            self.row_start.push(total);
         }
+        // Zeroed allocations come as fresh pages, first written by the copies themselves.
+        self.col = vec![0; total as usize];
+        self.val = vec![0.0; total as usize];
+        let mut targets = Vec::with_capacity(pieces.len());
+        let (mut col_rest, mut val_rest) = (&mut self.col[..], &mut self.val[..]);
+        for piece in pieces {
+            let (col, col_next) = col_rest.split_at_mut(piece.col.len());
+            let (val, val_next) = val_rest.split_at_mut(piece.val.len());
+            targets.push((col, val));
+            (col_rest, val_rest) = (col_next, val_next);
+        }
+        targets
+            .into_par_iter()
+            .zip(pieces)
+            .for_each(|((col, val), piece)| {
+                col.copy_from_slice(&piece.col);
+                val.copy_from_slice(&piece.val);
+            });
     }
 
     /// Aᵀ, for a matrix with `cols` columns.
