@@ -203,7 +203,7 @@ impl CsrMatrix {
         buffers::resize_within(&mut self.val, total, total, 0.0);
         rhs.clear();
         rhs.resize(rows, R::default());
-        self.residue.clear();
+        // Every row's residue is written below.
         self.residue.resize(rows, 0.0);
         let mut regions = Vec::with_capacity(count);
         let (mut col_rest, mut val_rest) = (&mut self.col[..], &mut self.val[..]);
