@@ -18,7 +18,14 @@ fn case_texts() -> Vec<String> {
             .filter(|p| p.extension().is_some_and(|e| e == "toml"))
             .collect();
         paths.sort();
-        texts.extend(paths.iter().map(|p| std::fs::read_to_string(p).unwrap()));
+        // A case that `extends` another needs its file to be read (`tests/case_extends.rs`);
+        // as text alone every mutant of it would only be refused for that.
+        texts.extend(
+            paths
+                .iter()
+                .map(|p| std::fs::read_to_string(p).unwrap())
+                .filter(|t| !t.lines().any(|l| l.starts_with("extends"))),
+        );
     }
     texts
 }

@@ -31,15 +31,29 @@ pub enum CaseError {
     Invalid { path: String, problems: Vec<String> },
 }
 
-/// Parses case text, applies `--set` overrides and checks the values.
+/// Parses case text, applies `--set` overrides and checks the values. (A case that `extends`
+/// another needs its file: `load`.)
 pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Case, CaseError> {
-    let table: toml::Table = text
-        .parse()
+    let tree = toml::Value::Table(parse_table(text, origin)?);
+    finish(tree, text, origin, sets)
+}
+
+fn parse_table(text: &str, origin: &str) -> Result<toml::Table, CaseError> {
+    text.parse()
         .map_err(|e: toml::de::Error| CaseError::Syntax {
             path: origin.into(),
             message: e.to_string(),
-        })?;
-    let mut value = toml::Value::Table(table);
+        })
+}
+
+/// Applies `--set` overrides to a case's TOML tree, reads it into a `Case` and checks the values;
+/// `text` is the file the errors point into.
+fn finish(
+    mut value: toml::Value,
+    text: &str,
+    origin: &str,
+    sets: &[String],
+) -> Result<Case, CaseError> {
     for set in sets {
         overrides::apply(&mut value, set)?;
     }
@@ -53,6 +67,11 @@ pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Case, CaseErro
             .next()
             .unwrap_or_default()
             .to_string();
+        let message = if key == EXTENDS {
+            "a case that extends another is read from its file (`isph::case::load`)".to_string()
+        } else {
+            message
+        };
         // Point at the line of the key in the original text where it can be found.
         let message = match line_of_key(text, &key) {
             Some(line) => format!("{message} (line {line})"),
@@ -74,14 +93,83 @@ pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Case, CaseErro
     Ok(case)
 }
 
+/// The key by which a case file starts from another: `extends = "base.toml"`.
+const EXTENDS: &str = "extends";
+/// How many files deep `extends` may chain (a cycle stops here).
+const MAX_EXTENDS_DEPTH: usize = 8;
+
+/// The TOML tree of a case file with what it `extends` resolved: the base's tree (path relative
+/// to this file), with every key this file sets applied to it as a `--set` would be. Tables are
+/// walked into, so `wall.0.points = […]` replaces one wall's points and `time.end = 1` one
+/// value; any other value, arrays of tables included, replaces the base's whole.
+fn read_tree(path: &Path, depth: usize) -> Result<(toml::Value, String), CaseError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|cause| CaseError::Io {
+        path: origin.clone(),
+        cause,
+    })?;
+    let mut table = parse_table(&text, &origin)?;
+    let Some(base) = table.remove(EXTENDS) else {
+        return Ok((toml::Value::Table(table), text));
+    };
+    let schema_error = |message: String| CaseError::Schema {
+        path: origin.clone(),
+        key: EXTENDS.into(),
+        message,
+    };
+    let toml::Value::String(base) = base else {
+        return Err(schema_error("expected the path of a case file".into()));
+    };
+    if depth >= MAX_EXTENDS_DEPTH {
+        return Err(schema_error(format!(
+            "more than {MAX_EXTENDS_DEPTH} files deep (does it extend itself?)"
+        )));
+    }
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(&base);
+    let (mut tree, _) = read_tree(&base_path, depth + 1).map_err(|e| match e {
+        CaseError::Io { path, cause } => schema_error(format!("cannot read {path}: {cause}")),
+        other => other,
+    })?;
+    let mut leaves = Vec::new();
+    flatten("", table, &mut leaves);
+    for (key, value) in leaves {
+        overrides::assign(&mut tree, &key, value).map_err(|e| CaseError::Schema {
+            path: origin.clone(),
+            message: match &e {
+                overrides::OverrideError::Index { index, len, .. } => {
+                    format!("entry {index} is not in {base}, whose array has {len} entries")
+                }
+                overrides::OverrideError::NotContainer { segment, .. } => {
+                    format!("'{segment}' is not a table or array in {base}")
+                }
+                overrides::OverrideError::Syntax(_) => e.to_string(),
+            },
+            key,
+        })?;
+    }
+    Ok((tree, text))
+}
+
+/// The (dotted key, value) of every value in `table` that is not itself a table.
+fn flatten(prefix: &str, table: toml::Table, out: &mut Vec<(String, toml::Value)>) {
+    for (key, value) in table {
+        let key = if prefix.is_empty() {
+            key
+        } else {
+            format!("{prefix}.{key}")
+        };
+        match value {
+            toml::Value::Table(t) => flatten(&key, t, out),
+            other => out.push((key, other)),
+        }
+    }
+}
+
 /// Reads, overrides and checks a case file; tabulated wall motions given as a `file` are read
 /// relative to the case file.
 pub fn load(path: &Path, sets: &[String]) -> Result<Case, CaseError> {
-    let text = std::fs::read_to_string(path).map_err(|cause| CaseError::Io {
-        path: path.display().to_string(),
-        cause,
-    })?;
-    let mut case = parse(&text, &path.display().to_string(), sets)?;
+    let (tree, text) = read_tree(path, 0)?;
+    let mut case = finish(tree, &text, &path.display().to_string(), sets)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let origin = path.display().to_string();
     let mut problems = Vec::new();

@@ -39,6 +39,11 @@ pub fn apply(root: &mut Value, set: &str) -> Result<(), OverrideError> {
     if path.is_empty() {
         return Err(OverrideError::Syntax(set.to_string()));
     }
+    assign(root, path, parse_value(value.trim())).map_err(|e| e.named(set))
+}
+
+/// Sets the dotted `path` of `root` to `value`, as `apply` does; the errors name the path.
+pub fn assign(root: &mut Value, path: &str, value: Value) -> Result<(), OverrideError> {
     let segments: Vec<&str> = path.split('.').collect();
     let mut node = root;
     for (depth, segment) in segments.iter().enumerate() {
@@ -46,7 +51,7 @@ pub fn apply(root: &mut Value, set: &str) -> Result<(), OverrideError> {
         node = match node {
             Value::Table(t) => {
                 if last {
-                    t.insert(segment.to_string(), parse_value(value.trim()));
+                    t.insert(segment.to_string(), value);
                     return Ok(());
                 }
                 t.entry(segment.to_string())
@@ -54,30 +59,48 @@ pub fn apply(root: &mut Value, set: &str) -> Result<(), OverrideError> {
             }
             Value::Array(a) => {
                 let index: usize = segment.parse().map_err(|_| OverrideError::NotContainer {
-                    set: set.to_string(),
+                    set: path.to_string(),
                     segment: segment.to_string(),
                 })?;
                 let len = a.len();
                 let slot = a.get_mut(index).ok_or(OverrideError::Index {
-                    set: set.to_string(),
+                    set: path.to_string(),
                     index,
                     len,
                 })?;
                 if last {
-                    *slot = parse_value(value.trim());
+                    *slot = value;
                     return Ok(());
                 }
                 slot
             }
             _ => {
                 return Err(OverrideError::NotContainer {
-                    set: set.to_string(),
+                    set: path.to_string(),
                     segment: segment.to_string(),
                 });
             }
         };
     }
     Ok(())
+}
+
+impl OverrideError {
+    /// The same error, naming `set` (the whole `--set` argument) instead of its path.
+    fn named(self, set: &str) -> Self {
+        match self {
+            OverrideError::Syntax(_) => OverrideError::Syntax(set.to_string()),
+            OverrideError::NotContainer { segment, .. } => OverrideError::NotContainer {
+                set: set.to_string(),
+                segment,
+            },
+            OverrideError::Index { index, len, .. } => OverrideError::Index {
+                set: set.to_string(),
+                index,
+                len,
+            },
+        }
+    }
 }
 
 #[cfg(test)]
