@@ -58,6 +58,24 @@ fn a_derived_case_changes_only_the_keys_it_sets() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+#[test]
+fn a_base_reads_its_motion_file_from_its_own_folder() {
+    let dir = temp_dir("motion");
+    std::fs::create_dir_all(dir.join("base")).unwrap();
+    let with_motion = BASE.replace(
+        "fluid_side = \"left\"\n",
+        "fluid_side = \"left\"\nmotion = { kind = \"table\", direction = [1.0, 0.0], file = \"speed.csv\" }\n",
+    );
+    assert_ne!(with_motion, BASE);
+    std::fs::write(dir.join("base/base.toml"), with_motion).unwrap();
+    std::fs::write(dir.join("base/speed.csv"), "time_s,speed_m_s\n0,0\n1,0.5\n").unwrap();
+    std::fs::write(dir.join("derived.toml"), "extends = \"base/base.toml\"\n").unwrap();
+    let c = case::load(&dir.join("derived.toml"), &[]).unwrap();
+    let json = json(&c.wall[0]);
+    assert_eq!(json["motion"]["speeds"][1], 0.5, "{json}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn load_error(dir: &Path, derived: &str) -> String {
     std::fs::write(dir.join("derived.toml"), derived).unwrap();
     let e: CaseError = case::load(&dir.join("derived.toml"), &[]).unwrap_err();

@@ -130,6 +130,10 @@ fn read_tree(path: &Path, depth: usize) -> Result<(toml::Value, String), CaseErr
         CaseError::Io { path, cause } => schema_error(format!("cannot read {path}: {cause}")),
         other => other,
     })?;
+    rebase_motion_files(
+        &mut tree,
+        Path::new(&base).parent().unwrap_or(Path::new("")),
+    );
     let mut leaves = Vec::new();
     flatten("", table, &mut leaves);
     for (key, value) in leaves {
@@ -148,6 +152,21 @@ fn read_tree(path: &Path, depth: usize) -> Result<(toml::Value, String), CaseErr
         })?;
     }
     Ok((tree, text))
+}
+
+/// Makes the walls' motion `file`s of a base's tree relative to the file that extends it (`load`
+/// reads them relative to that file): `base_dir` is the base's folder as seen from there.
+fn rebase_motion_files(tree: &mut toml::Value, base_dir: &Path) {
+    let Some(walls) = tree.get_mut("wall").and_then(toml::Value::as_array_mut) else {
+        return;
+    };
+    for wall in walls {
+        if let Some(toml::Value::String(file)) =
+            wall.get_mut("motion").and_then(|m| m.get_mut("file"))
+        {
+            *file = base_dir.join(file.as_str()).display().to_string();
+        }
+    }
 }
 
 /// The (dotted key, value) of every value in `table` that is not itself a table.
