@@ -18,8 +18,11 @@ const COLUMN_WIDTH: f64 = 0.146;
 pub struct Length {
     /// Simulated seconds.
     pub time: f64,
-    /// At most this many steps (whichever comes first).
+    /// At most this many timed steps (whichever comes first).
     pub max_steps: Option<u64>,
+    /// Steps run before the timing starts, counted in neither the steps nor the times (the
+    /// memory peak includes them).
+    pub warmup_steps: u64,
 }
 
 /// One timed run.
@@ -68,11 +71,18 @@ pub fn dam_break(across: usize, length: Length, variant: &str) -> Result<BenchRo
     let mut sim = Simulation::from_case(&c).map_err(anyhow::Error::msg)?;
     // No frames are written: |D| only where a law reads it, as in a run between frames.
     sim.ws.strain_rate_output_from = f64::INFINITY;
+    let unfinished = |sim: &Simulation<2>| sim.state.time < length.time * (1.0 - 1e-12);
+    while unfinished(&sim) && sim.state.step < length.warmup_steps {
+        sim.step(length.time - sim.state.time)?;
+    }
+    let first_timed = sim.state.step;
     let mut stages = StageSeconds::default();
     let mut iterations = 0usize;
     let started = Instant::now();
-    while sim.state.time < length.time * (1.0 - 1e-12)
-        && length.max_steps.is_none_or(|m| sim.state.step < m)
+    while unfinished(&sim)
+        && length
+            .max_steps
+            .is_none_or(|m| sim.state.step - first_timed < m)
     {
         let st = sim.step(length.time - sim.state.time)?;
         stages.add(&st.seconds);
@@ -88,14 +98,15 @@ pub fn dam_break(across: usize, length: Length, variant: &str) -> Result<BenchRo
     let _ = std::fs::remove_file(&frame);
     let s = &sim.state;
     let n = s.particles.len();
+    let steps = s.step - first_timed;
     Ok(BenchRow {
         variant: variant.to_string(),
         particles_across: across,
         particles: n,
-        steps: s.step,
+        steps,
         seconds,
         stages,
-        ppe_iterations_mean: iterations as f64 / s.step.max(1) as f64,
+        ppe_iterations_mean: iterations as f64 / steps.max(1) as f64,
         frame_seconds,
         bytes_per_particle: resident_before
             .zip(resident_after)
@@ -141,11 +152,16 @@ pub fn dam_break_table(
         variants
     };
     let mut s = format!(
-        "Dam break (column {COLUMN_WIDTH} m wide), {} s simulated{}, {} rayon threads\n\n",
+        "Dam break (column {COLUMN_WIDTH} m wide), {} s simulated{}{}, {} rayon threads\n\n",
         length.time,
         length
             .max_steps
             .map_or(String::new(), |m| format!(" or {m} steps")),
+        if length.warmup_steps > 0 {
+            format!(", timed after {} steps", length.warmup_steps)
+        } else {
+            String::new()
+        },
         rayon::current_num_threads()
     );
     s += "| variant | a/dx | particles | steps | s/step | vs first | particle-steps/s | PPE it/step | neighbours | kernel sums | turbulence | viscous | PPE assembly, correction | PPE solve | shifting | frame s | bytes/particle | peak bytes/particle |\n";

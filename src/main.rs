@@ -95,9 +95,13 @@ enum Command {
         /// Simulated time per run in s.
         #[arg(long, default_value_t = 0.1)]
         time: f64,
-        /// Stop each run after this many steps, if sooner.
+        /// Stop each run after this many timed steps, if sooner.
         #[arg(long)]
         steps: Option<u64>,
+        /// Steps each run takes before the timing starts (from rest the first steps are not
+        /// typical: the PPE starts from zero and the flow accelerates fastest).
+        #[arg(long, default_value_t = 0)]
+        warmup: u64,
         /// A variant of the case as comma-separated `key=value` overrides (repeatable): each
         /// resolution runs every variant in turn, the first the baseline of the ratio column.
         #[arg(long = "variant")]
@@ -305,11 +309,13 @@ fn real_main() -> Result<()> {
             resolutions,
             time,
             steps,
+            warmup,
             variants,
         } => {
             let length = isph::bench::Length {
                 time,
                 max_steps: steps,
+                warmup_steps: warmup,
             };
             println!(
                 "{}",

@@ -533,6 +533,32 @@ fn bench_times_variants_side_by_side_and_rejects_a_bad_one() {
     assert!(stderr(&o).contains("preconditioner"), "{}", stderr(&o));
 }
 
+/// `--warmup` steps run before the timing starts and are not counted: the first steps from
+/// rest (the PPE from zero) are not typical of a run.
+#[test]
+fn bench_times_the_steps_after_its_warmup() {
+    let o = isph(&[
+        "bench",
+        "--resolution",
+        "10",
+        "--time",
+        "1",
+        "--steps",
+        "3",
+        "--warmup",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("or 3 steps, timed after 2 steps"), "{text}");
+    let row = text
+        .lines()
+        .find(|l| l.starts_with("| case as is"))
+        .expect("a row");
+    let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+    assert_eq!(cells[4], "3", "{text}");
+}
+
 /// Water at rest keeps its lattice and the projection leaves it no volume strain: the health
 /// numbers of the summary read near 1 dx and near 0 when nothing is wrong.
 #[test]

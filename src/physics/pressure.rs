@@ -159,20 +159,22 @@ fn regularise_pure_neumann(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &m
 /// about 7 in the 1:675 Lituya experiment and 2 × 10⁻⁵ at its field scale, where the multigrid
 /// then judged every wall coupling weak and the PPE took 90 iterations a step instead of 8.
 fn scale_algebraic_rows(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &mut [f64]) {
-    let row = |r: usize| matrix.row_start[r] as usize..matrix.row_start[r + 1] as usize;
-    let (sum, count) = (0..row_kind.len())
+    // The diagonals are looked up in parallel (a search of every row) and summed in row order.
+    let diagonals: Vec<f64> = (0..row_kind.len())
+        .into_par_iter()
+        .with_min_len(1024)
         .filter(|&r| row_kind[r] == RowKind::Fluid)
-        .fold((0.0, 0usize), |(s, n), r| {
-            let diagonal = row(r).find(|&k| matrix.col[k] as usize == r);
-            (
-                s + diagonal.map_or(0.0, |k| f64::from(matrix.val[k])),
-                n + 1,
-            )
-        });
-    if count == 0 || sum.is_nan() || sum <= 0.0 {
+        .map(|r| {
+            let mut row = matrix.row_start[r] as usize..matrix.row_start[r + 1] as usize;
+            row.find(|&k| matrix.col[k] as usize == r)
+                .map_or(0.0, |k| f64::from(matrix.val[k]))
+        })
+        .collect();
+    let sum = diagonals.iter().fold(0.0, |s, d| s + d);
+    if diagonals.is_empty() || sum.is_nan() || sum <= 0.0 {
         return;
     }
-    let scale = sum / count as f64;
+    let scale = sum / diagonals.len() as f64;
     for (r, kind) in row_kind.iter().enumerate() {
         if *kind != RowKind::Fluid {
             matrix.scale_row(r, scale);
@@ -259,38 +261,80 @@ fn density_free_laplacian<const D: usize>(
     -p.volume[j] * 2.0 * pairs.f(k) * r2 / (r2 + eta2)
 }
 
-/// ∇·u* over fluid neighbours, plus the approach of the fluid toward walls: a wall neighbour j
-/// contributes V_j ((u_wall − uⁿ_i)·n_j)(n_j·L_i∇W_ij) where particle i moves into the wall, so
-/// the pressure stops it. The rest of the wall condition (body force, viscous acceleration)
-/// enters through the Neumann continuation into the dummies; a particle leaving a wall is not
-/// pulled back (it separates as a free surface would).
-#[allow(clippy::too_many_arguments)]
+/// A velocity field whose divergence the projection takes, with the velocity of each wall body
+/// that goes with it.
+#[derive(Clone, Copy)]
+struct Flow<'a, const D: usize> {
+    velocity: &'a [Vector<D>],
+    wall_velocity: &'a (dyn Fn(u16) -> Vector<D> + Sync),
+}
+
+/// ∇·u of particle i for each of `flows`, over fluid neighbours, plus the approach of the fluid
+/// toward walls: a wall neighbour j contributes V_j ((u_wall − uⁿ_i)·n_j)(n_j·L_i∇W_ij) where
+/// particle i moves into the wall, so the pressure stops it. The rest of the wall condition
+/// (body force, viscous acceleration) enters through the Neumann continuation into the dummies;
+/// a particle leaving a wall is not pulled back (it separates as a free surface would). Several
+/// flows share one pass over the pairs and their corrected gradients; each sum runs in pair
+/// order, as it would alone.
+#[inline(always)]
+fn divergence_at<const D: usize, const K: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    l: &[Matrix<D>],
+    flows: &[Flow<'_, D>; K],
+    i: usize,
+) -> [f64; K] {
+    let mut d = [0.0; K];
+    if p.kind[i] != Kind::Fluid {
+        return d;
+    }
+    for k in pairs.range(i) {
+        let j = pairs.neighbour[k] as usize;
+        let g = corrected_grad(&l[i], pairs, i, k);
+        if p.kind[j] == Kind::Fluid {
+            for (d, flow) in d.iter_mut().zip(flows) {
+                *d += p.volume[j] * (flow.velocity[j] - flow.velocity[i]).dot(&g);
+            }
+        } else if fills(p, j) {
+            let n = p.wall_normal[j];
+            for (d, flow) in d.iter_mut().zip(flows) {
+                let approach = ((flow.wall_velocity)(p.wall_body[j]) - p.velocity[i]).dot(&n);
+                *d += p.volume[j] * approach * n.dot(&g);
+            }
+        }
+    }
+    d
+}
+
+/// ∇·u of every particle (0 but at fluid particles), `divergence_at`.
 fn divergence<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
     l: &[Matrix<D>],
-    u: &[Vector<D>],
-    wall_velocity: &(dyn Fn(u16) -> Vector<D> + Sync),
+    flow: Flow<'_, D>,
     out: &mut Vec<f64>,
 ) {
     out.resize(p.len(), 0.0);
-    out.par_iter_mut().enumerate().for_each(|(i, d)| {
-        *d = 0.0;
-        if p.kind[i] != Kind::Fluid {
-            return;
-        }
-        for k in pairs.range(i) {
-            let j = pairs.neighbour[k] as usize;
-            let g = corrected_grad(&l[i], pairs, i, k);
-            if p.kind[j] == Kind::Fluid {
-                *d += p.volume[j] * (u[j] - u[i]).dot(&g);
-            } else if fills(p, j) {
-                let n = p.wall_normal[j];
-                let approach = (wall_velocity(p.wall_body[j]) - p.velocity[i]).dot(&n);
-                *d += p.volume[j] * approach * n.dot(&g);
-            }
-        }
-    });
+    out.par_iter_mut()
+        .enumerate()
+        .for_each(|(i, d)| [*d] = divergence_at(p, pairs, l, &[flow], i));
+}
+
+/// The divergences of two flows in one pass over the pairs.
+fn divergences<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    l: &[Matrix<D>],
+    flows: [Flow<'_, D>; 2],
+    (first, second): (&mut Vec<f64>, &mut Vec<f64>),
+) {
+    first.resize(p.len(), 0.0);
+    second.resize(p.len(), 0.0);
+    first
+        .par_iter_mut()
+        .zip(second.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (a, b))| [*a, *b] = divergence_at(p, pairs, l, &flows, i));
 }
 
 /// ρ̃ (g_t + a_n n) at wall particles, with a_n = (ũ* − ũⁿ)·n/Δt the normal acceleration of the
@@ -349,7 +393,10 @@ impl<const D: usize> Ppe<D> {
         let p = &s.particles;
         let n = p.len();
         let wall_velocity = |b: u16| s.wall_velocity(b);
-        divergence(p, pairs, l, u_star, &wall_velocity, &mut self.divergence);
+        let projected = Flow {
+            velocity: u_star,
+            wall_velocity: &wall_velocity,
+        };
         // The share of ∇·uⁿ left for later steps: uⁿ's divergence at the new positions (with
         // the walls where they were at tⁿ, so that a wall's acceleration within the step is
         // projected in full) decays over τ instead of being removed at once.
@@ -357,14 +404,19 @@ impl<const D: usize> Ppe<D> {
         let kept_share = if tau > dt { 1.0 - dt / tau } else { 0.0 };
         if kept_share > 0.0 {
             let wall_velocity_before = |b: u16| s.wall_velocity_at(b, s.time);
-            divergence(
+            let old = Flow {
+                velocity: &p.velocity,
+                wall_velocity: &wall_velocity_before,
+            };
+            divergences(
                 p,
                 pairs,
                 l,
-                &p.velocity,
-                &wall_velocity_before,
-                &mut self.divergence_after,
+                [projected, old],
+                (&mut self.divergence, &mut self.divergence_after),
             );
+        } else {
+            divergence(p, pairs, l, projected, &mut self.divergence);
         }
         let mut has_fluid = std::mem::take(&mut self.has_fluid);
         wall_pressure_gradient(
@@ -549,14 +601,11 @@ impl<const D: usize> Ppe<D> {
         correct_velocity(&mut s.particles, pairs, l, (mode, reference), u_star, dt);
         let wall_velocity = |b: u16| s.wall_velocity(b);
         let p = &s.particles;
-        divergence(
-            p,
-            pairs,
-            l,
-            &p.velocity,
-            &wall_velocity,
-            &mut self.divergence_after,
-        );
+        let corrected = Flow {
+            velocity: &p.velocity,
+            wall_velocity: &wall_velocity,
+        };
+        divergence(p, pairs, l, corrected, &mut self.divergence_after);
         Ok(PpeStats {
             iterations,
             relative_residual,
