@@ -10,7 +10,12 @@ pub struct Quintic<const D: usize> {
     /// costs a fraction of a division.
     inv_h: f64,
     norm: f64,
+    /// F at r → 0 (the second derivative at the origin), taken below `ORIGIN` h.
+    f_at_origin: f64,
 }
+
+/// Below this many h, F is its limit at the origin.
+const ORIGIN: f64 = 1e-12;
 
 impl<const D: usize> Quintic<D> {
     pub fn new(h: f64) -> Self {
@@ -20,11 +25,15 @@ impl<const D: usize> Quintic<D> {
             3 => 1.0 / (120.0 * PI * h * h * h),
             _ => panic!("quintic kernel defined for 1 ≤ D ≤ 3"),
         };
-        Self {
+        let mut kernel = Self {
             h,
             inv_h: 1.0 / h,
             norm,
-        }
+            f_at_origin: 0.0,
+        };
+        let e = 1e-6 * h;
+        kernel.f_at_origin = kernel.dw_dr(e) / e;
+        kernel
     }
 
     /// Radius beyond which W vanishes.
@@ -69,16 +78,20 @@ impl<const D: usize> Quintic<D> {
         self.w_and_f(r).1
     }
 
-    /// W(r) and F(r) from one evaluation of the spline terms.
+    /// W(r) and F(r) from one evaluation of the spline terms, without a branch (the origin's F
+    /// is selected, not branched to), so that a loop over pairs runs several at a time.
     #[inline]
     pub fn w_and_f(&self, r: f64) -> (f64, f64) {
-        if r < 1e-12 * self.h {
-            // Limit of dW/dr / r at 0: the second derivative at the origin.
-            let e = 1e-6 * self.h;
-            return (self.w(r), self.dw_dr(e) / e);
-        }
         let t = self.terms(r);
-        (self.w_of(t), self.dw_dr_of(t) / r)
+        let f = self.dw_dr_of(t) / r;
+        (
+            self.w_of(t),
+            if r < ORIGIN * self.h {
+                self.f_at_origin
+            } else {
+                f
+            },
+        )
     }
 }
 

@@ -78,6 +78,14 @@ impl<T> SyncPtr<T> {
     unsafe fn write(&self, i: usize, v: T) {
         unsafe { self.0.add(i).write(v) }
     }
+
+    /// # Safety
+    /// Callers hand out each index to one slice at a time, within the allocation.
+    #[allow(clippy::mut_from_ref)]
+    #[inline]
+    unsafe fn slice(&self, start: usize, len: usize) -> &mut [T] {
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(start), len) }
+    }
 }
 
 impl<const D: usize> Neighbours<D> {
@@ -450,26 +458,42 @@ impl<const D: usize> Neighbours<D> {
             .par_iter()
             .zip(self.found_counts.par_chunks(PAIR_CHUNK))
             .enumerate()
-            .for_each(|(chunk, (list, found_counts))| {
-                for (i, kept) in kept_lists(chunk, list, found_counts) {
-                    let mut slot = offsets_ref[i] as usize;
-                    for &j in kept {
-                        let d = domain.displacement(&positions[i], &positions[j as usize]);
-                        let r2 = d.norm_squared();
-                        if r2 < support2 {
-                            let (kernel_w, kernel_f) = kernel.w_and_f(r2.sqrt());
-                            // Safety: slots offsets[i]..offsets[i+1] belong to particle i alone.
-                            unsafe {
-                                nb.write(slot, j);
-                                w.write(slot, kernel_w as f32);
-                                f.write(slot, kernel_f as f32);
+            .for_each_init(
+                || (Vec::new(), Vec::new()),
+                |(within, r2s), (chunk, (list, found_counts))| {
+                    for (i, kept) in kept_lists(chunk, list, found_counts) {
+                        // The pairs within the support and their r², then their kernel values
+                        // in a loop of their own: without the gathers and the test, it runs
+                        // two pairs at a time.
+                        within.clear();
+                        r2s.clear();
+                        for &j in kept {
+                            let r2 = domain
+                                .displacement(&positions[i], &positions[j as usize])
+                                .norm_squared();
+                            if r2 < support2 {
+                                within.push(j);
+                                r2s.push(r2);
                             }
-                            slot += 1;
+                        }
+                        let (first, len) = (offsets_ref[i] as usize, within.len());
+                        debug_assert_eq!(first + len, offsets_ref[i + 1] as usize);
+                        // Safety: slots offsets[i]..offsets[i+1] belong to particle i alone.
+                        let (nb, w, f) = unsafe {
+                            (
+                                nb.slice(first, len),
+                                w.slice(first, len),
+                                f.slice(first, len),
+                            )
+                        };
+                        nb.copy_from_slice(within);
+                        for ((w, f), &r2) in w.iter_mut().zip(f.iter_mut()).zip(r2s.iter()) {
+                            let (kernel_w, kernel_f) = kernel.w_and_f(r2.sqrt());
+                            (*w, *f) = (kernel_w as f32, kernel_f as f32);
                         }
                     }
-                    debug_assert_eq!(slot, offsets_ref[i + 1] as usize);
-                }
-            });
+                },
+            );
         self.pairs.offsets = offsets;
         self.pairs.filled_at.clear();
         self.pairs.filled_at.extend_from_slice(positions);
