@@ -146,6 +146,18 @@ mod tests {
     }
 
     #[test]
+    fn f_near_the_origin_meets_its_limit() {
+        let k = Quintic::<2>::new(0.01);
+        // Below the threshold F is the limit; just above it, the quotient agrees with it to
+        // its cancellation (the spline terms' O(1) parts cancel in dW/dr as r → 0).
+        let (below, above) = (k.f(0.5 * ORIGIN * k.h), k.f(2.0 * ORIGIN * k.h));
+        assert_eq!(below, k.f(0.0));
+        assert!(((above - below) / below).abs() < 1e-3, "{above} {below}");
+        let (w, f) = k.w_and_f(0.0);
+        assert!(w.is_finite() && f.is_finite() && f < 0.0);
+    }
+
+    #[test]
     fn ratio_at_one_spacing() {
         let dx = 1.0;
         let k = Quintic::<2>::new(1.3 * dx);
