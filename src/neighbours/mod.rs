@@ -477,7 +477,8 @@ impl<const D: usize> Neighbours<D> {
                             }
                         }
                         let (first, len) = (offsets_ref[i] as usize, within.len());
-                        debug_assert_eq!(first + len, offsets_ref[i + 1] as usize);
+                        // The counts and this filter test the same r²; the slices rely on it.
+                        assert_eq!(first + len, offsets_ref[i + 1] as usize);
                         // Safety: slots offsets[i]..offsets[i+1] belong to particle i alone.
                         let (nb, w, f) = unsafe {
                             (
