@@ -1,14 +1,16 @@
 //! Neighbour search: a uniform cell grid (cells at least half the kernel support plus a 1 %
 //! skin, so that the candidates are the 5 × 5 cells around a particle, 6.25 supports² in 2D
-//! where cells of a whole support give 9) with a parallel counting sort (each task over its
-//! own span of cells), filling the CSR pair list (`pair_list`) with the kernel values of every
+//! where cells of a whole support give 9) with a parallel counting sort (`cell_sort`), filling the CSR pair list (`pair_list`) with the kernel values of every
 //! pair and the positions it was filled at, from which a pair's minimum-image displacement
 //! (`domain`) is recomputed where it is used. Every kernel sum of a step reads this list.
 //! Within a step the list at rⁿ⁺¹ is refreshed from the pairs the scan at r* kept, without a
 //! second scan of the cells.
 
+mod cell_sort;
 mod domain;
 mod pair_list;
+
+use cell_sort::CellSpan;
 
 pub use domain::{Domain, OutsideDomain};
 pub use pair_list::PairList;
@@ -44,20 +46,11 @@ pub struct Neighbours<const D: usize> {
     scanned_at: Vec<Vector<D>>,
 }
 
-const CHUNKS_PER_THREAD: usize = 4;
-
 /// Cells per reach (the support and its skin) along an axis: the candidates of a particle are
 /// the cells within `CELLS_PER_REACH` of its own.
 const CELLS_PER_REACH: usize = 2;
 /// Cells per axis of the stencil of candidate cells.
 const STENCIL: usize = 2 * CELLS_PER_REACH + 1;
-
-/// The cells from `first` on that one task of the counting sort counts (then offsets) over.
-#[derive(Debug, Default)]
-struct CellSpan {
-    first: u32,
-    counts: Vec<u32>,
-}
 
 /// Particles per task of the pair build: small enough to balance two threads on 10⁴ particles.
 const PAIR_CHUNK: usize = 256;
@@ -229,90 +222,6 @@ impl<const D: usize> Neighbours<D> {
             }),
             None => Ok(()),
         }
-    }
-
-    /// Parallel counting sort of the particles by cell, stable. Each task counts its chunk of
-    /// particles over the chunk's own span of cells: the particles are kept in cell order, so
-    /// the spans barely overlap and their counters number about the cells, where a histogram of
-    /// the whole grid per task (8 × 3.6 × 10⁶ counters in the 10⁶-particle dam break's tall
-    /// domain) was zeroed and summed at every rebuild.
-    fn counting_sort(&mut self, positions: &[Vector<D>]) {
-        let n = positions.len();
-        let ncells = self.cell_count();
-        let mut cell_of = std::mem::take(&mut self.cell_of);
-        cell_of.resize(n, 0);
-        let this = &*self;
-        cell_of
-            .par_iter_mut()
-            .zip(positions)
-            .for_each(|(id, p)| *id = this.linear(&this.cell_coords(p)) as u32);
-        let chunks = (rayon::current_num_threads() * CHUNKS_PER_THREAD).max(1);
-        let chunk_len = n.div_ceil(chunks).max(1);
-        let mut spans = std::mem::take(&mut self.spans);
-        spans.resize_with(n.div_ceil(chunk_len), Default::default);
-        cell_of
-            .par_chunks(chunk_len)
-            .zip(spans.par_iter_mut())
-            .for_each(|(ids, span)| {
-                let (low, high) = ids
-                    .iter()
-                    .fold((u32::MAX, 0), |(l, h), &id| (l.min(id), h.max(id)));
-                span.first = low;
-                span.counts.clear();
-                span.counts.resize((high - low + 1) as usize, 0);
-                // The first sort, of particles not yet in cell order, spans the whole grid.
-                buffers::trim(&mut span.counts);
-                for &id in ids {
-                    span.counts[(id - low) as usize] += 1;
-                }
-            });
-        // The particles of each cell, then their exclusive prefix: where each cell starts.
-        self.cell_start.clear();
-        self.cell_start.resize(ncells + 1, 0);
-        for span in &spans {
-            let cells = &mut self.cell_start[span.first as usize..][..span.counts.len()];
-            for (total, &count) in cells.iter_mut().zip(&span.counts) {
-                *total += count;
-            }
-        }
-        let mut running = 0u32;
-        for start in self.cell_start.iter_mut() {
-            let count = *start;
-            *start = running;
-            running += count;
-        }
-        // Within a cell, each chunk's particles follow those of the chunks before it (so that
-        // the sort is stable): the chunks in order take their offsets from the cell's next
-        // free slot, which `cell_start` holds meanwhile; that leaves each cell's entry at the
-        // next cell's start, and one shift restores the starts.
-        for span in spans.iter_mut() {
-            let next = &mut self.cell_start[span.first as usize..][..span.counts.len()];
-            for (next, slot) in next.iter_mut().zip(span.counts.iter_mut()) {
-                let count = *slot;
-                *slot = *next;
-                *next += count;
-            }
-        }
-        self.cell_start.copy_within(0..ncells, 1);
-        self.cell_start[0] = 0;
-        self.sorted.resize(n, 0);
-        let out = SyncPtr(self.sorted.as_mut_ptr());
-        let out = &out;
-        cell_of
-            .par_chunks(chunk_len)
-            .zip(spans.par_iter_mut())
-            .enumerate()
-            .for_each(|(chunk, (ids, span))| {
-                for (local, &id) in ids.iter().enumerate() {
-                    let offset = &mut span.counts[(id - span.first) as usize];
-                    let slot = *offset;
-                    *offset += 1;
-                    // Safety: each slot is handed out once by the exclusive prefix above.
-                    unsafe { out.write(slot as usize, (chunk * chunk_len + local) as u32) };
-                }
-            });
-        self.cell_of = cell_of;
-        self.spans = spans;
     }
 
     /// Calls `visit(j)` for every particle in the cells around `p` (each j once), cell by cell
