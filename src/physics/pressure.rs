@@ -53,6 +53,8 @@ pub struct Ppe<const D: usize> {
     divergence_after: Vec<f64>,
     /// Wall particles with a fluid neighbour (kept to reuse its allocation).
     has_fluid: Vec<bool>,
+    /// The Laplacian rows' diagonals (`scale_algebraic_rows`, kept to reuse its allocation).
+    diagonals: Vec<f64>,
     solver: BiCgStab,
     hierarchy: HierarchyAge,
 }
@@ -158,18 +160,25 @@ fn regularise_pure_neumann(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &m
 /// 1/(ρh²). The solution is the same, but unscaled the two kinds of rows differ by 1/(ρh²):
 /// about 7 in the 1:675 Lituya experiment and 2 × 10⁻⁵ at its field scale, where the multigrid
 /// then judged every wall coupling weak and the PPE took 90 iterations a step instead of 8.
-fn scale_algebraic_rows(row_kind: &[RowKind], matrix: &mut CsrMatrix, rhs: &mut [f64]) {
+fn scale_algebraic_rows(
+    row_kind: &[RowKind],
+    matrix: &mut CsrMatrix,
+    rhs: &mut [f64],
+    diagonals: &mut Vec<f64>,
+) {
     // The diagonals are looked up in parallel (a search of every row) and summed in row order.
-    let diagonals: Vec<f64> = (0..row_kind.len())
-        .into_par_iter()
-        .with_min_len(1024)
-        .filter(|&r| row_kind[r] == RowKind::Fluid)
-        .map(|r| {
-            let mut row = matrix.row_start[r] as usize..matrix.row_start[r + 1] as usize;
-            row.find(|&k| matrix.col[k] as usize == r)
-                .map_or(0.0, |k| f64::from(matrix.val[k]))
-        })
-        .collect();
+    diagonals.clear();
+    diagonals.par_extend(
+        (0..row_kind.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .filter(|&r| row_kind[r] == RowKind::Fluid)
+            .map(|r| {
+                let mut row = matrix.row_start[r] as usize..matrix.row_start[r + 1] as usize;
+                row.find(|&k| matrix.col[k] as usize == r)
+                    .map_or(0.0, |k| f64::from(matrix.val[k]))
+            }),
+    );
     let sum = diagonals.iter().fold(0.0, |s, d| s + d);
     if diagonals.is_empty() || sum.is_nan() || sum <= 0.0 {
         return;
@@ -306,7 +315,7 @@ fn divergence_at<const D: usize, const K: usize>(
     d
 }
 
-/// ∇·u of every particle (0 but at fluid particles), `divergence_at`.
+/// ∇·u of every particle (0 except at fluid particles), `divergence_at`.
 fn divergence<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
@@ -541,7 +550,12 @@ impl<const D: usize> Ppe<D> {
         };
 
         self.matrix.assemble(rows, &mut self.rhs, build_row);
-        scale_algebraic_rows(&self.row_kind, &mut self.matrix, &mut self.rhs);
+        scale_algebraic_rows(
+            &self.row_kind,
+            &mut self.matrix,
+            &mut self.rhs,
+            &mut self.diagonals,
+        );
         if pure_neumann {
             regularise_pure_neumann(&self.row_kind, &mut self.matrix, &mut self.rhs);
         }
