@@ -69,6 +69,25 @@ pub fn interface_normal<const D: usize>(
     (any && n != Vector::zero()).then_some(n)
 }
 
+/// xⁿ by repeated squaring, the same products in the same order as `f64::powi`, whose exponent,
+/// unknown at compile time here, made it a library call for every pair.
+#[inline(always)]
+fn power_by_squaring(mut x: f64, n: i32) -> f64 {
+    let mut left = n.unsigned_abs();
+    let mut product = 1.0;
+    loop {
+        if left & 1 == 1 {
+            product *= x;
+        }
+        left >>= 1;
+        if left == 0 {
+            break;
+        }
+        x *= x;
+    }
+    if n < 0 { 1.0 / product } else { product }
+}
+
 /// Shift vector of fluid particle i (not yet applied); `fastest` is the fastest fluid speed.
 fn shift_of<const D: usize>(
     s: &State<D>,
@@ -84,7 +103,8 @@ fn shift_of<const D: usize>(
     let mut grad_c = Vector::zero();
     for k in pairs.range(i) {
         let j = pairs.neighbour[k] as usize;
-        let tensile = 1.0 + st.shifting_tensile_r * (pairs.w(k) / w_dx).powi(st.shifting_tensile_n);
+        let tensile = 1.0
+            + st.shifting_tensile_r * power_by_squaring(pairs.w(k) / w_dx, st.shifting_tensile_n);
         grad_c += pairs.rij(i, k) * (p.volume[j] * tensile * pairs.f(k));
     }
     let d0 = st.shifting_d0_h2 * h * h;
@@ -230,6 +250,19 @@ pub fn apply<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn power_by_squaring_is_powi_to_the_bit() {
+        for x in [0.0, 0.37, 0.999_999, 1.0, 1.7, 12.5, -0.6] {
+            for n in -6..=9 {
+                assert_eq!(
+                    power_by_squaring(x, n).to_bits(),
+                    x.powi(std::hint::black_box(n)).to_bits(),
+                    "{x}^{n}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn the_taylor_limiter_keeps_a_value_within_its_neighbours_range() {
