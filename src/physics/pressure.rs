@@ -46,10 +46,11 @@ pub struct Ppe<const D: usize> {
     /// Pressure gradient continued into the wall at each wall particle (see
     /// `walls::dummy_pressure_offset`).
     wall_gradient: Vec<Vector<D>>,
-    /// ∇·u* at each particle.
-    pub divergence: Vec<f64>,
-    /// ∇·uⁿ⁺¹ after the correction, for `PpeStats::strain_after`; before it, while the PPE is
-    /// assembled with `solver.divergence_relaxation_time`, ∇·uⁿ at the same positions.
+    /// What each row's build returns: its right-hand side and ∇·u* of its particle (0 on the
+    /// wall and Dirichlet rows), summed while the row's pairs are read anyway, which saves a
+    /// pass over the pairs of its own.
+    row_outputs: Vec<[f64; 2]>,
+    /// ∇·uⁿ⁺¹ after the correction at each particle, for `PpeStats::strain_after`.
     divergence_after: Vec<f64>,
     /// Wall particles with a fluid neighbour (kept to reuse its allocation).
     has_fluid: Vec<bool>,
@@ -329,23 +330,6 @@ fn divergence<const D: usize>(
         .for_each(|(i, d)| [*d] = divergence_at(p, pairs, l, &[flow], i));
 }
 
-/// The divergences of two flows in one pass over the pairs.
-fn divergences<const D: usize>(
-    p: &Particles<D>,
-    pairs: &PairList<D>,
-    l: &[Matrix<D>],
-    flows: [Flow<'_, D>; 2],
-    (first, second): (&mut Vec<f64>, &mut Vec<f64>),
-) {
-    first.resize(p.len(), 0.0);
-    second.resize(p.len(), 0.0);
-    first
-        .par_iter_mut()
-        .zip(second.par_iter_mut())
-        .enumerate()
-        .for_each(|(i, (a, b))| [*a, *b] = divergence_at(p, pairs, l, &flows, i));
-}
-
 /// ρ̃ (g_t + a_n n) at wall particles, with a_n = (ũ* − ũⁿ)·n/Δt the normal acceleration of the
 /// fluid next to the wall (Shepard averages over fluid neighbours); `has_fluid` marks wall particles with any fluid neighbour.
 fn wall_pressure_gradient<const D: usize>(
@@ -411,22 +395,11 @@ impl<const D: usize> Ppe<D> {
         // projected in full) decays over τ instead of being removed at once.
         let tau = s.settings.divergence_relaxation_time;
         let kept_share = if tau > dt { 1.0 - dt / tau } else { 0.0 };
-        if kept_share > 0.0 {
-            let wall_velocity_before = |b: u16| s.wall_velocity_at(b, s.time);
-            let old = Flow {
-                velocity: &p.velocity,
-                wall_velocity: &wall_velocity_before,
-            };
-            divergences(
-                p,
-                pairs,
-                l,
-                [projected, old],
-                (&mut self.divergence, &mut self.divergence_after),
-            );
-        } else {
-            divergence(p, pairs, l, projected, &mut self.divergence);
-        }
+        let wall_velocity_before = |b: u16| s.wall_velocity_at(b, s.time);
+        let old = Flow {
+            velocity: &p.velocity,
+            wall_velocity: &wall_velocity_before,
+        };
         let mut has_fluid = std::mem::take(&mut self.has_fluid);
         wall_pressure_gradient(
             p,
@@ -471,25 +444,30 @@ impl<const D: usize> Ppe<D> {
         let reference_fraction = lattice_volume_fraction(&s.kernel, s.settings.dx);
         let row_of = &self.row_of;
         let wall_gradient = &self.wall_gradient;
-        let div_u_star = &self.divergence;
-        let div_u_old = &self.divergence_after;
         let row_kind = &self.row_kind;
         let particle_of_row = &self.particle_of_row;
 
-        // One row: merged (column, value) entries and the right-hand side.
-        let build_row = |r: usize, entries: &mut Vec<(u32, f64)>| -> f64 {
+        // One row: merged (column, value) entries, the right-hand side and ∇·u*.
+        let build_row = |r: usize, entries: &mut Vec<(u32, f64)>| -> [f64; 2] {
             let i = particle_of_row[r] as usize;
             if row_kind[r] == RowKind::Dirichlet {
                 entries.push((r as u32, 1.0));
-                return 0.0;
+                return [0.0, 0.0];
             }
             if row_kind[r] == RowKind::Wall {
-                return wall_row(p, pairs, mode, i, r, row_of, wall_gradient, entries);
+                let rhs = wall_row(p, pairs, mode, i, r, row_of, wall_gradient, entries);
+                return [rhs, 0.0];
             }
             let mut diag = 0.0;
-            let mut rhs = -div_u_star[i] / dt;
+            let [star, before] = if kept_share > 0.0 {
+                divergence_at(p, pairs, l, &[projected, old], i)
+            } else {
+                let [star] = divergence_at(p, pairs, l, &[projected], i);
+                [star, 0.0]
+            };
+            let mut rhs = -star / dt;
             if kept_share > 0.0 {
-                rhs += kept_share * div_u_old[i] / dt;
+                rhs += kept_share * before / dt;
             }
             if relaxation > 0.0 && p.div_position[i] >= threshold + interior_band {
                 // Density-invariant source (beyond the paper, off by default): drive the kernel
@@ -546,10 +524,13 @@ impl<const D: usize> Ppe<D> {
                 rhs *= ramp;
             }
             entries.push((r as u32, diag));
-            rhs
+            [rhs, star]
         };
 
-        self.matrix.assemble(rows, &mut self.rhs, build_row);
+        self.matrix.assemble(rows, &mut self.row_outputs, build_row);
+        self.rhs.clear();
+        self.rhs
+            .par_extend(self.row_outputs.par_iter().map(|o| o[0]));
         scale_algebraic_rows(
             &self.row_kind,
             &mut self.matrix,
@@ -626,8 +607,11 @@ impl<const D: usize> Ppe<D> {
             unknowns: rows,
             pure_neumann,
             solve_seconds,
-            strain_before: self.mean_strain(&self.divergence, dt),
-            strain_after: self.mean_strain(&self.divergence_after, dt),
+            strain_before: self.mean_strain(|r| self.row_outputs[r][1], dt),
+            strain_after: self.mean_strain(
+                |r| self.divergence_after[self.particle_of_row[r] as usize],
+                dt,
+            ),
         })
     }
 
@@ -655,15 +639,15 @@ impl<const D: usize> Ppe<D> {
         self.hierarchy.spent(reuse)
     }
 
-    /// Mean |divergence| Δt over fluid rows (0 without any).
-    fn mean_strain(&self, divergence: &[f64], dt: f64) -> f64 {
+    /// Mean |divergence| Δt over fluid rows (0 without any), given each row's divergence.
+    fn mean_strain(&self, divergence_of_row: impl Fn(usize) -> f64, dt: f64) -> f64 {
         let (sum, count) = self
             .row_kind
             .iter()
-            .zip(&self.particle_of_row)
-            .filter(|(kind, _)| **kind == RowKind::Fluid)
-            .fold((0.0, 0usize), |(sum, count), (_, &i)| {
-                (sum + divergence[i as usize].abs(), count + 1)
+            .enumerate()
+            .filter(|(_, kind)| **kind == RowKind::Fluid)
+            .fold((0.0, 0usize), |(sum, count), (r, _)| {
+                (sum + divergence_of_row(r).abs(), count + 1)
             });
         if count > 0 {
             sum * dt / count as f64
