@@ -383,18 +383,14 @@ pub fn step<const D: usize>(
         .map_err(outside)?;
     seconds.neighbours = laps.lap();
     let min_spacing_dx = ws.neighbours.pairs.closest(|i| p.kind[i] == Kind::Fluid) / s.settings.dx;
-    free_surface::detect(
-        p,
-        &ws.neighbours.pairs,
-        s.settings.free_surface_threshold,
-        s.settings.dx,
-    );
-    gradient::correction_matrices(
-        p,
-        &ws.neighbours.pairs,
-        s.settings.kernel_correction,
-        &mut ws.correction,
-    );
+    // The free surface (paper §2.2) with the correction matrices: ∇·r and L_i share a pass.
+    let pairs = &ws.neighbours.pairs;
+    free_surface::flag_dry_walls(p, pairs, s.settings.dx);
+    let mut div = std::mem::take(&mut p.div_position);
+    let correct = s.settings.kernel_correction;
+    gradient::position_sums(p, pairs, correct, &mut div, &mut ws.correction);
+    p.div_position = div;
+    free_surface::flag_fluid_surface(p, pairs, s.settings.free_surface_threshold);
 
     // Rheology and phases: |D| (eqs. 17–19), µ(|D|) (§2.4), ρ̃ and µ̃ (eqs. 27–28).
     if s.physics_reads_strain_rate() || reaches(s.time + dt, ws.strain_rate_output_from) {
@@ -520,9 +516,9 @@ pub fn step<const D: usize>(
         seconds.neighbours += laps.lap();
         let pairs = &ws.neighbours.pairs;
         let mut div = std::mem::take(&mut p.div_position);
-        free_surface::divergence_of_position(p, pairs, &mut div);
+        let correct = s.settings.kernel_correction;
+        gradient::position_sums(p, pairs, correct, &mut div, &mut ws.correction);
         p.div_position = div;
-        gradient::correction_matrices(p, pairs, s.settings.kernel_correction, &mut ws.correction);
         let p = &s.particles;
         // ∇u at rⁿ⁺¹ serves the shift's velocity correction alone.
         if s.settings.shifting_velocity_correction {

@@ -32,25 +32,44 @@ pub fn divergence_of_position<const D: usize>(
     pairs: &PairList<D>,
     out: &mut [f64],
 ) {
-    out.par_iter_mut().enumerate().for_each(|(i, div)| {
-        if p.kind[i] == Kind::Dummy {
-            *div = D as f64;
-            return;
+    out.par_iter_mut()
+        .enumerate()
+        .for_each(|(i, div)| *div = divergence_of_position_at(p, pairs, i));
+}
+
+/// ∇·r of particle i (D at a dummy, which has no neighbours of its own).
+#[inline(always)]
+pub fn divergence_of_position_at<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    i: usize,
+) -> f64 {
+    if p.kind[i] == Kind::Dummy {
+        return D as f64;
+    }
+    let mut s = 0.0;
+    for k in pairs.range(i) {
+        let j = pairs.neighbour[k] as usize;
+        if fills(p, j) {
+            s -= p.volume[j] * pairs.f(k) * pairs.rij(i, k).norm_squared();
         }
-        let mut s = 0.0;
-        for k in pairs.range(i) {
-            let j = pairs.neighbour[k] as usize;
-            if fills(p, j) {
-                s -= p.volume[j] * pairs.f(k) * pairs.rij(i, k).norm_squared();
-            }
-        }
-        *div = s;
-    });
+    }
+    s
 }
 
 /// Flags dry walls (and their dummies), then computes ∇·r and flags fluid particles below
 /// `threshold` or with too few neighbours.
 pub fn detect<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, threshold: f64, dx: f64) {
+    flag_dry_walls(p, pairs, dx);
+    let mut div = std::mem::take(&mut p.div_position);
+    divergence_of_position(p, pairs, &mut div);
+    p.div_position = div;
+    flag_fluid_surface(p, pairs, threshold);
+}
+
+/// The first part of `detect`: a wall particle (and its dummies) is dry, so free surface, when
+/// no fluid particle lies near the place the first fluid layer would take in front of it.
+pub fn flag_dry_walls<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, dx: f64) {
     let wet_distance2 = (WET_DISTANCE_DX * dx).powi(2);
     let dry: Vec<bool> = (0..p.len())
         .into_par_iter()
@@ -73,9 +92,15 @@ pub fn detect<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, thresho
             Kind::Fluid => false,
         };
     }
-    let mut div = std::mem::take(&mut p.div_position);
-    divergence_of_position(p, pairs, &mut div);
-    p.div_position = div;
+}
+
+/// The last part of `detect`, once ∇·r is current: fluid particles below `threshold`, or with
+/// fewer than `MIN_NEIGHBOURS` neighbours, are free surface.
+pub fn flag_fluid_surface<const D: usize>(
+    p: &mut Particles<D>,
+    pairs: &PairList<D>,
+    threshold: f64,
+) {
     let pp = &*p;
     let fluid_flags: Vec<bool> = (0..p.len())
         .into_par_iter()

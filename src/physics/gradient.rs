@@ -6,7 +6,7 @@
 
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
-use crate::physics::free_surface::fills;
+use crate::physics::free_surface::{self, fills};
 use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
 
@@ -22,27 +22,59 @@ pub fn correction_matrices<const D: usize>(
     out: &mut Vec<Matrix<D>>,
 ) {
     out.resize(p.len(), Matrix::identity());
-    out.par_iter_mut().enumerate().for_each(|(i, l)| {
-        if p.kind[i] == Kind::Dummy || !enabled {
-            *l = Matrix::identity();
-            return;
+    out.par_iter_mut()
+        .enumerate()
+        .for_each(|(i, l)| *l = correction_matrix_at(p, pairs, enabled, i));
+}
+
+/// ∇·r (`free_surface::divergence_of_position`) and L_i (`correction_matrices`) of every
+/// particle in one pass: both sum over the same filled neighbours, so the second sum reads the
+/// particle's pairs from cache instead of streaming the pair list again. Each keeps its own
+/// order and arithmetic, so the results are those of the two passes to the bit.
+pub fn position_sums<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    enabled: bool,
+    div_position: &mut [f64],
+    correction: &mut Vec<Matrix<D>>,
+) {
+    correction.resize(p.len(), Matrix::identity());
+    div_position
+        .par_iter_mut()
+        .zip(correction.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (div, l))| {
+            *div = free_surface::divergence_of_position_at(p, pairs, i);
+            *l = correction_matrix_at(p, pairs, enabled, i);
+        });
+}
+
+/// L_i of particle i (the identity at a dummy, or when `enabled` is false).
+#[inline(always)]
+fn correction_matrix_at<const D: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    enabled: bool,
+    i: usize,
+) -> Matrix<D> {
+    if p.kind[i] == Kind::Dummy || !enabled {
+        return Matrix::identity();
+    }
+    let mut m = Matrix::zero();
+    for k in pairs.range(i) {
+        let j = pairs.neighbour[k] as usize;
+        if !fills(p, j) {
+            continue;
         }
-        let mut m = Matrix::zero();
-        for k in pairs.range(i) {
-            let j = pairs.neighbour[k] as usize;
-            if !fills(p, j) {
-                continue;
-            }
-            let r = pairs.rij(i, k);
-            // r_ji ⊗ ∇_i W_ij = −F r_ij ⊗ r_ij
-            m = m.add(&r.outer(&r).scale(-p.volume[j] * pairs.f(k)));
-        }
-        *l = if m.determinant() > MIN_MOMENT_DETERMINANT {
-            m.inverse().unwrap_or_else(Matrix::identity)
-        } else {
-            Matrix::identity()
-        };
-    });
+        let r = pairs.rij(i, k);
+        // r_ji ⊗ ∇_i W_ij = −F r_ij ⊗ r_ij
+        m = m.add(&r.outer(&r).scale(-p.volume[j] * pairs.f(k)));
+    }
+    if m.determinant() > MIN_MOMENT_DETERMINANT {
+        m.inverse().unwrap_or_else(Matrix::identity)
+    } else {
+        Matrix::identity()
+    }
 }
 
 /// Corrected kernel gradient L_i ∇_i W_ij for pair slot k of particle i.
