@@ -71,26 +71,35 @@ pub fn detect<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, thresho
 /// no fluid particle lies near the place the first fluid layer would take in front of it.
 pub fn flag_dry_walls<const D: usize>(p: &mut Particles<D>, pairs: &PairList<D>, dx: f64) {
     let wet_distance2 = (WET_DISTANCE_DX * dx).powi(2);
-    let dry: Vec<bool> = (0..p.len())
-        .into_par_iter()
-        .map(|i| {
-            if p.kind[i] != Kind::Wall {
-                return false;
+    let Particles {
+        kind,
+        position,
+        wall_point,
+        wall_normal,
+        wall_owner,
+        free_surface,
+        ..
+    } = p;
+    free_surface
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(i, flag)| {
+            if kind[i] != Kind::Wall {
+                *flag = false;
+                return;
             }
             // Front point relative to the wall particle: on the surface, then dx/2 out.
-            let front = p.wall_point[i] - p.position[i] + p.wall_normal[i] * (0.5 * dx);
-            !pairs.range(i).any(|k| {
-                p.kind[pairs.neighbour[k] as usize] == Kind::Fluid
+            let front = wall_point[i] - position[i] + wall_normal[i] * (0.5 * dx);
+            *flag = !pairs.range(i).any(|k| {
+                kind[pairs.neighbour[k] as usize] == Kind::Fluid
                     && (-pairs.rij(i, k) - front).norm_squared() < wet_distance2
-            })
-        })
-        .collect();
-    for i in 0..p.len() {
-        p.free_surface[i] = match p.kind[i] {
-            Kind::Wall => dry[i],
-            Kind::Dummy => dry[p.wall_owner[i] as usize],
-            Kind::Fluid => false,
-        };
+            });
+        });
+    // A dummy takes its wall particle's flag, set above.
+    for i in 0..kind.len() {
+        if kind[i] == Kind::Dummy {
+            free_surface[i] = free_surface[wall_owner[i] as usize];
+        }
     }
 }
 
@@ -101,19 +110,19 @@ pub fn flag_fluid_surface<const D: usize>(
     pairs: &PairList<D>,
     threshold: f64,
 ) {
-    let pp = &*p;
-    let fluid_flags: Vec<bool> = (0..p.len())
-        .into_par_iter()
-        .map(|i| {
-            pp.kind[i] == Kind::Fluid
-                && (pairs.range(i).len() < MIN_NEIGHBOURS || pp.div_position[i] < threshold)
-        })
-        .collect();
-    for ((flag, kind), fluid_flag) in p.free_surface.iter_mut().zip(&p.kind).zip(fluid_flags) {
-        if *kind == Kind::Fluid {
-            *flag = fluid_flag;
-        }
-    }
+    let Particles {
+        kind,
+        div_position,
+        free_surface,
+        ..
+    } = p;
+    free_surface
+        .par_iter_mut()
+        .enumerate()
+        .filter(|(i, _)| kind[*i] == Kind::Fluid)
+        .for_each(|(i, flag)| {
+            *flag = pairs.range(i).len() < MIN_NEIGHBOURS || div_position[i] < threshold;
+        });
 }
 
 /// Unit outward normal −Σ_j V_j ∇_i W_ij / |…| (zero where the sum vanishes).
