@@ -22,7 +22,6 @@ use std::time::Instant;
 pub struct Workspace<const D: usize> {
     pub neighbours: Neighbours<D>,
     pub correction: Vec<Matrix<D>>,
-    pub velocity_gradient: Vec<Matrix<D>>,
     pub position_old: Vec<Vector<D>>,
     pub velocity_old: Vec<Vector<D>>,
     pub velocity_star: Vec<Vector<D>>,
@@ -50,7 +49,6 @@ impl<const D: usize> Workspace<D> {
         Ok(Self {
             neighbours: Neighbours::new(s.domain, s.kernel.support())?,
             correction: Vec::new(),
-            velocity_gradient: Vec::new(),
             position_old: Vec::new(),
             velocity_old: Vec::new(),
             velocity_star: Vec::new(),
@@ -519,22 +517,10 @@ pub fn step<const D: usize>(
         let correct = s.settings.kernel_correction;
         gradient::position_sums(p, pairs, correct, &mut div, &mut ws.correction);
         p.div_position = div;
-        let p = &s.particles;
-        // ∇u at rⁿ⁺¹ serves the shift's velocity correction alone.
-        if s.settings.shifting_velocity_correction {
-            let velocity_seen = |i: usize, j: usize| walls::velocity_seen_by(s, i, j);
-            gradient::vector_gradient(
-                p,
-                pairs,
-                &ws.correction,
-                velocity_seen,
-                &mut ws.velocity_gradient,
-            );
-        }
         max_shift_dx = shifting::apply(
             s,
             pairs,
-            &ws.velocity_gradient,
+            &ws.correction,
             dt,
             &mut ws.shifts,
             &mut ws.shift_increments,

@@ -5,7 +5,7 @@
 
 mod common;
 
-use isph::physics::{free_surface, gradient, shifting, walls};
+use isph::physics::{free_surface, gradient, shifting};
 use isph::vector::Vector;
 
 /// Speed after one shift of a 2 m/s particle crowded toward a neighbour in still water, with
@@ -30,19 +30,11 @@ fn speed_after_the_shift(shifting: &str) -> f64 {
     free_surface::divergence_of_position(p, pairs, &mut div);
     p.div_position = div;
     gradient::correction_matrices(p, pairs, true, &mut ws.correction);
-    let state = &*s;
-    gradient::vector_gradient(
-        &state.particles,
-        pairs,
-        &ws.correction,
-        |i, j| walls::velocity_seen_by(state, i, j),
-        &mut ws.velocity_gradient,
-    );
     let id = s.particles.id[fast];
     shifting::apply(
         s,
         pairs,
-        &ws.velocity_gradient,
+        &ws.correction,
         dt,
         &mut ws.shifts,
         &mut ws.shift_increments,

@@ -88,31 +88,34 @@ pub fn corrected_grad<const D: usize>(
     l.mul_vec(&(pairs.rij(i, k) * pairs.f(k)))
 }
 
-/// ∇v for a vector field: out[i][a][b] = ∂v_a/∂x_b, using `value_of(j)` for neighbour values.
-pub fn vector_gradient<const D: usize>(
+/// ∇v of a vector field at particle i: [a][b] = ∂v_a/∂x_b, over filled neighbours, using
+/// `value_of(i, j)` for the value j has as i sees it; zero except at fluid particles. `visit`
+/// sees each neighbour value summed (a limiter takes their range).
+#[inline(always)]
+pub fn vector_gradient_at<const D: usize>(
     p: &Particles<D>,
     pairs: &PairList<D>,
     correction: &[Matrix<D>],
-    value_of: impl Fn(usize, usize) -> Vector<D> + Sync,
-    out: &mut Vec<Matrix<D>>,
-) {
-    out.resize(p.len(), Matrix::zero());
-    out.par_iter_mut().enumerate().for_each(|(i, g)| {
-        *g = Matrix::zero();
-        if p.kind[i] != Kind::Fluid {
-            return;
+    value_of: impl Fn(usize, usize) -> Vector<D>,
+    i: usize,
+    mut visit: impl FnMut(&Vector<D>),
+) -> Matrix<D> {
+    let mut g = Matrix::zero();
+    if p.kind[i] != Kind::Fluid {
+        return g;
+    }
+    let vi = value_of(i, i);
+    for k in pairs.range(i) {
+        let j = pairs.neighbour[k] as usize;
+        if !fills(p, j) {
+            continue;
         }
-        let vi = value_of(i, i);
-        for k in pairs.range(i) {
-            let j = pairs.neighbour[k] as usize;
-            if !fills(p, j) {
-                continue;
-            }
-            let dv = value_of(i, j) - vi;
-            let gw = corrected_grad(&correction[i], pairs, i, k);
-            *g = g.add(&dv.outer(&gw).scale(p.volume[j]));
-        }
-    });
+        let vj = value_of(i, j);
+        let gw = corrected_grad(&correction[i], pairs, i, k);
+        g = g.add(&(vj - vi).outer(&gw).scale(p.volume[j]));
+        visit(&vj);
+    }
+    g
 }
 
 /// Corrected gradient of a scalar field at particle i, using `value_of(j)`; neighbours whose
@@ -124,14 +127,42 @@ pub fn scalar_gradient<const D: usize>(
     value_of: impl Fn(usize) -> Option<f64>,
     i: usize,
 ) -> Vector<D> {
+    let [g] = scalar_gradients_at(
+        p,
+        pairs,
+        correction,
+        |j| value_of(j).map(|v| [v]),
+        i,
+        |_| {},
+    );
+    g
+}
+
+/// Corrected gradients of K scalar fields at particle i in one pass over its pairs, using
+/// `value_of(j)` for particle j's K values; neighbours whose values are `None` are left out.
+/// `visit` sees the values of every neighbour summed (a limiter takes their range), and each
+/// field's sum runs in pair order, as alone.
+#[inline(always)]
+pub fn scalar_gradients_at<const D: usize, const K: usize>(
+    p: &Particles<D>,
+    pairs: &PairList<D>,
+    correction: &[Matrix<D>],
+    value_of: impl Fn(usize) -> Option<[f64; K]>,
+    i: usize,
+    mut visit: impl FnMut(&[f64; K]),
+) -> [Vector<D>; K] {
+    let mut g = [Vector::zero(); K];
     let Some(fi) = value_of(i) else {
-        return Vector::zero();
+        return g;
     };
-    let mut g = Vector::zero();
     for k in pairs.range(i) {
         let j = pairs.neighbour[k] as usize;
         if let Some(fj) = value_of(j).filter(|_| fills(p, j)) {
-            g += corrected_grad(&correction[i], pairs, i, k) * (p.volume[j] * (fj - fi));
+            let gw = corrected_grad(&correction[i], pairs, i, k);
+            for (g, (a, b)) in g.iter_mut().zip(fj.iter().zip(&fi)) {
+                *g += gw * (p.volume[j] * (a - b));
+            }
+            visit(&fj);
         }
     }
     g

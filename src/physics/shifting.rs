@@ -12,7 +12,7 @@
 
 use crate::neighbours::PairList;
 use crate::particles::{Kind, Particles};
-use crate::physics::{free_surface, timestep, walls};
+use crate::physics::{free_surface, gradient, timestep, walls};
 use crate::state::State;
 use crate::vector::{Matrix, Vector};
 use rayon::prelude::*;
@@ -144,29 +144,49 @@ fn shift_of<const D: usize>(
     }
 }
 
+/// The range, component by component, of a particle's value and of the neighbours' values its
+/// Taylor increment was taken from.
+#[derive(Clone, Copy, Debug)]
+pub struct ValueRange<const N: usize> {
+    low: Vector<N>,
+    high: Vector<N>,
+}
+
+impl<const N: usize> ValueRange<N> {
+    /// The range of the particle's own value alone.
+    pub fn of(own: Vector<N>) -> Self {
+        Self {
+            low: own,
+            high: own,
+        }
+    }
+
+    /// Widens the range to a neighbour's value.
+    #[inline(always)]
+    pub fn include(&mut self, v: &Vector<N>) {
+        for a in 0..N {
+            self.low[a] = self.low[a].min(v[a]);
+            self.high[a] = self.high[a].max(v[a]);
+        }
+    }
+}
+
 /// Scales the Taylor increment δf of a particle's value f so that f + δf stays, component by
-/// component, within the range of f and of the `neighbours`' values it was taken from (the
+/// component, within `range`, that of f and of the neighbours' values δf was taken from (the
 /// limiter of Barth & Jespersen 1989). Without it, a particle faster than the cluster it is
 /// shifted away from is extrapolated to a still higher speed, by a factor 1 + D|∇C|² a step
 /// whatever Δt is: ×1.11 a step for a particle traced in the Lituya case.
 pub fn limit_increment<const N: usize>(
     own: Vector<N>,
     increment: Vector<N>,
-    neighbours: impl Iterator<Item = Vector<N>>,
+    range: &ValueRange<N>,
 ) -> Vector<N> {
-    let (mut low, mut high) = (own, own);
-    for v in neighbours {
-        for a in 0..N {
-            low[a] = low[a].min(v[a]);
-            high[a] = high[a].max(v[a]);
-        }
-    }
     let mut scale: f64 = 1.0;
     for a in 0..N {
         let room = if increment[a] > 0.0 {
-            high[a] - own[a]
+            range.high[a] - own[a]
         } else {
-            own[a] - low[a]
+            own[a] - range.low[a]
         };
         if increment[a] != 0.0 {
             scale = scale.min(room / increment[a].abs());
@@ -176,14 +196,14 @@ pub fn limit_increment<const N: usize>(
 }
 
 /// Shifts fluid particles and Taylor-corrects their velocity (limited with `limit_taylor`, not
-/// at all without `velocity_correction`);
-/// the shifts are left in `shifts` for the other corrected fields (`increments` is scratch for
-/// the limited velocity increments). `pairs` and `grad_u` are at the current (unshifted) positions; `div_position`
-/// must be current too; `grad_u` is read only with `velocity_correction`.
+/// at all without `velocity_correction`); the shifts are left in `shifts` for the other
+/// corrected fields (`increments` is scratch for the velocity increments). `pairs` and
+/// `correction` (L_i) are at the current, unshifted positions; `div_position` must be current
+/// too.
 pub fn apply<const D: usize>(
     s: &mut State<D>,
     pairs: &PairList<D>,
-    grad_u: &[Matrix<D>],
+    correction: &[Matrix<D>],
     dt: f64,
     shifts: &mut Vec<Vector<D>>,
     increments: &mut Vec<Vector<D>>,
@@ -201,27 +221,32 @@ pub fn apply<const D: usize>(
             Vector::zero()
         }
     }));
-    // The limited increments need the neighbours' unshifted velocities, hence a pass of their
-    // own; the plain ones are applied in place.
+    // The increments δr·∇u need the neighbours' unshifted velocities, hence a pass of their
+    // own before the shift is applied; ∇u and the range of the velocities it is taken from
+    // share it.
     let (correct, limit) = (
         s.settings.shifting_velocity_correction,
         s.settings.shifting_limit_taylor,
     );
     increments.clear();
-    if correct && limit {
+    if correct {
         increments.par_extend((0..s.particles.len()).into_par_iter().map(|i| {
             let p = &s.particles;
+            let velocity_seen = |i: usize, j: usize| walls::velocity_seen_by(s, i, j);
+            if !limit {
+                let grad_u =
+                    gradient::vector_gradient_at(p, pairs, correction, velocity_seen, i, |_| {});
+                return grad_u.mul_vec(&shifts[i]);
+            }
             if p.kind[i] != Kind::Fluid {
                 return Vector::zero();
             }
-            let increment = grad_u[i].mul_vec(&shifts[i]);
-            // The values ∇u was taken from (`gradient::vector_gradient`).
-            let seen = pairs
-                .range(i)
-                .map(|k| pairs.neighbour[k] as usize)
-                .filter(|&j| free_surface::fills(p, j))
-                .map(|j| walls::velocity_seen_by(s, i, j));
-            limit_increment(p.velocity[i], increment, seen)
+            let mut range = ValueRange::of(p.velocity[i]);
+            let grad_u =
+                gradient::vector_gradient_at(p, pairs, correction, velocity_seen, i, |v| {
+                    range.include(v)
+                });
+            limit_increment(p.velocity[i], grad_u.mul_vec(&shifts[i]), &range)
         }));
     }
     let domain = s.domain;
@@ -234,11 +259,7 @@ pub fn apply<const D: usize>(
             *x += shifts[i];
             domain.wrap(x);
             if correct {
-                *u += if limit {
-                    increments[i]
-                } else {
-                    grad_u[i].mul_vec(&shifts[i])
-                };
+                *u += increments[i];
             }
         });
     let max = shifts.iter().map(|d| d.norm()).fold(0.0, f64::max);
@@ -267,29 +288,22 @@ mod tests {
     #[test]
     fn the_taylor_limiter_keeps_a_value_within_its_neighbours_range() {
         let v = |x: f64, y: f64| Vector([x, y]);
+        let limit_increment = |own: Vector<2>, increment, neighbours: &[Vector<2>]| {
+            let mut range = ValueRange::of(own);
+            neighbours.iter().for_each(|n| range.include(n));
+            limit_increment(own, increment, &range)
+        };
         // Within the range: unchanged.
-        let inside = limit_increment(
-            v(1.0, 1.0),
-            v(0.5, -0.5),
-            [v(0.0, 0.0), v(2.0, 2.0)].into_iter(),
-        );
+        let inside = limit_increment(v(1.0, 1.0), v(0.5, -0.5), &[v(0.0, 0.0), v(2.0, 2.0)]);
         assert_eq!(inside, v(0.5, -0.5));
         // An outlier faster than all its neighbours is not extrapolated further.
-        let outlier = limit_increment(
-            v(10.0, 0.0),
-            v(3.0, 0.0),
-            [v(0.0, 0.0), v(1.0, 0.0)].into_iter(),
-        );
+        let outlier = limit_increment(v(10.0, 0.0), v(3.0, 0.0), &[v(0.0, 0.0), v(1.0, 0.0)]);
         assert_eq!(outlier, v(0.0, 0.0));
         // ...but may move back toward them.
-        let back = limit_increment(v(10.0, 0.0), v(-3.0, 0.0), [v(0.0, 0.0)].into_iter());
+        let back = limit_increment(v(10.0, 0.0), v(-3.0, 0.0), &[v(0.0, 0.0)]);
         assert_eq!(back, v(-3.0, 0.0));
         // The whole increment is scaled by the tightest component, keeping its direction.
-        let scaled = limit_increment(
-            v(1.0, 1.0),
-            v(0.5, 0.5),
-            [v(1.2, 3.0), v(0.0, 0.0)].into_iter(),
-        );
+        let scaled = limit_increment(v(1.0, 1.0), v(0.5, 0.5), &[v(1.2, 3.0), v(0.0, 0.0)]);
         assert!((scaled - v(0.2, 0.2)).norm() < 1e-12, "{scaled:?}");
     }
 }

@@ -37,7 +37,6 @@
 use crate::linalg::{BiCgStab, CsrMatrix, SolveError};
 use crate::neighbours::PairList;
 use crate::particles::Kind;
-use crate::physics::free_surface::fills;
 use crate::physics::{gradient, shifting, walls};
 use crate::state::{State, WallCondition};
 use crate::vector::{Matrix, Vector};
@@ -458,30 +457,31 @@ pub fn shift<const D: usize>(
             if !is_turbulent(state, i) {
                 return (p.turbulent_energy[i], p.dissipation[i]);
             }
-            let field = |values: &[f64]| {
-                let g = gradient::scalar_gradient(
-                    p,
-                    pairs,
-                    correction,
-                    |j| is_turbulent(state, j).then(|| values[j]),
-                    i,
-                );
-                let increment = g.dot(&shifts[i]);
+            // ∇k, ∇ε and the ranges of the values they are taken from, in one pass.
+            let own = [p.turbulent_energy[i], p.dissipation[i]];
+            let mut ranges = own.map(|v| shifting::ValueRange::of(Vector([v])));
+            let gradients = gradient::scalar_gradients_at(
+                p,
+                pairs,
+                correction,
+                |j| is_turbulent(state, j).then(|| [p.turbulent_energy[j], p.dissipation[j]]),
+                i,
+                |values| {
+                    for (range, &v) in ranges.iter_mut().zip(values) {
+                        range.include(&Vector([v]));
+                    }
+                },
+            );
+            let [k, epsilon] = std::array::from_fn(|f| {
+                let increment = gradients[f].dot(&shifts[i]);
                 if !state.settings.shifting_limit_taylor {
-                    return values[i] + increment;
+                    return own[f] + increment;
                 }
-                let seen = pairs
-                    .range(i)
-                    .map(|k| pairs.neighbour[k] as usize)
-                    .filter(|&j| is_turbulent(state, j) && fills(p, j))
-                    .map(|j| Vector([values[j]]));
-                values[i]
-                    + shifting::limit_increment(Vector([values[i]]), Vector([increment]), seen)[0]
-            };
-            (
-                field(&p.turbulent_energy).max(model.k_min),
-                field(&p.dissipation).max(model.epsilon_min),
-            )
+                own[f]
+                    + shifting::limit_increment(Vector([own[f]]), Vector([increment]), &ranges[f])
+                        [0]
+            });
+            (k.max(model.k_min), epsilon.max(model.epsilon_min))
         })
         .collect();
     let p = &mut s.particles;
