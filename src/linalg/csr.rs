@@ -447,9 +447,13 @@ fn sort_nearly_sorted(e: &mut [(u32, f64)]) {
 /// Sums the entries of equal column that follow each other in `e` (a sorted row), in order,
 /// into the first of them, moving the sums to the front; returns how many there are.
 fn sum_repeats(e: &mut [(u32, f64)]) -> usize {
-    let mut len = 0;
-    for k in 0..e.len() {
-        if len > 0 && e[len - 1].0 == e[k].0 {
+    // Most rows have no repeat, or only near a wall: the entries before the first are in place.
+    let Some(first) = (1..e.len()).find(|&k| e[k - 1].0 == e[k].0) else {
+        return e.len();
+    };
+    let mut len = first;
+    for k in first..e.len() {
+        if e[len - 1].0 == e[k].0 {
             e[len - 1].1 += e[k].1;
         } else {
             e[len] = e[k];
@@ -644,6 +648,41 @@ mod tests {
             let mut got = row;
             sort_nearly_sorted(&mut got);
             assert_eq!(got, expected);
+        }
+    }
+
+    #[test]
+    fn repeats_are_summed_in_order_wherever_they_fall() {
+        // Every entry moved to the front, each run summed from its first entry on.
+        let reference = |e: &[(u32, f64)]| {
+            let mut out: Vec<(u32, f64)> = Vec::new();
+            for &(c, v) in e {
+                match out.last_mut() {
+                    Some(last) if last.0 == c => last.1 += v,
+                    _ => out.push((c, v)),
+                }
+            }
+            out
+        };
+        let rows: [&[u32]; 6] = [
+            &[],
+            &[4],
+            &[1, 2, 3, 5],
+            &[1, 1, 2, 3],
+            &[0, 2, 5, 5, 5, 7, 9, 9],
+            &[3, 3, 3, 3],
+        ];
+        for cols in rows {
+            let mut e: Vec<(u32, f64)> = cols
+                .iter()
+                .enumerate()
+                .map(|(k, &c)| (c, 0.1 + 1.0 / (3.0 + k as f64)))
+                .collect();
+            let expected = reference(&e);
+            let len = sum_repeats(&mut e);
+            let bits =
+                |e: &[(u32, f64)]| e.iter().map(|&(c, v)| (c, v.to_bits())).collect::<Vec<_>>();
+            assert_eq!(bits(&e[..len]), bits(&expected), "{cols:?}");
         }
     }
 
