@@ -1,29 +1,64 @@
-//! Gradients of several fields in one pass over the pairs (`gradient::scalar_gradients_at`, as
-//! the k-ε shift correction takes ∇k and ∇ε) equal each field's own pass to the bit, and the
-//! values a pass shows its visitor (the Taylor limiter's range) are exactly those it summed.
+//! Sums that share one pass over the pairs give, to the bit, what their separate passes give, in
+//! the bulk, at the surface and around a disturbed particle: ∇·r with the correction matrices
+//! L_i (`gradient::position_sums`, as the step takes them), and several fields' gradients
+//! (`gradient::scalar_gradients_at`, as the k-ε shift correction takes ∇k and ∇ε), whose
+//! visitor (the Taylor limiter's range) sees exactly the values summed.
 
 mod common;
 
 use isph::particles::Kind;
 use isph::physics::{free_surface, gradient, walls};
+use isph::simulation::Simulation;
 use isph::vector::Vector;
 
-#[test]
-fn two_fields_in_one_pass_give_each_field_alone_and_visit_what_they_sum() {
-    let mut sim = common::still_water("fused_gradients", None, &[]);
+/// `common::still_water` with the particle nearest (0.2, 0.2) moved off the lattice, its
+/// neighbour list built and the dry walls flagged.
+fn disturbed_pool(name: &str) -> Simulation<2> {
+    let mut sim = common::still_water(name, None, &[]);
     let s = &mut sim.state;
     let p = &mut s.particles;
     let disturbed = common::nearest_fluid(p, 0.2, 0.2);
     p.position[disturbed][0] += 0.37 * 0.02;
-    let ws = &mut sim.ws;
-    ws.neighbours
+    p.position[disturbed][1] -= 0.21 * 0.02;
+    sim.ws
+        .neighbours
         .rebuild(&p.position, &p.kind, &s.kernel)
         .unwrap();
+    free_surface::flag_dry_walls(p, &sim.ws.neighbours.pairs, s.settings.dx);
+    sim
+}
+
+#[test]
+fn one_pass_gives_the_two_passes_to_the_bit() {
+    let sim = disturbed_pool("position_sums");
+    let p = &sim.state.particles;
+    let pairs = &sim.ws.neighbours.pairs;
+    let n = p.len();
+    for enabled in [true, false] {
+        let (mut div_apart, mut l_apart) = (vec![0.0; n], Vec::new());
+        free_surface::divergence_of_position(p, pairs, &mut div_apart);
+        gradient::correction_matrices(p, pairs, enabled, &mut l_apart);
+        let (mut div_fused, mut l_fused) = (vec![0.0; n], Vec::new());
+        gradient::position_sums(p, pairs, enabled, &mut div_fused, &mut l_fused);
+        for i in 0..n {
+            assert_eq!(div_fused[i].to_bits(), div_apart[i].to_bits(), "∇·r of {i}");
+            let bits = |l: &isph::vector::Matrix<2>| l.0.map(|row| row.map(f64::to_bits));
+            assert_eq!(bits(&l_fused[i]), bits(&l_apart[i]), "L of {i} ({enabled})");
+        }
+        // The pool has a surface, so the sums are not all the bulk's.
+        assert!(div_apart.iter().any(|&d| d < 1.5));
+    }
+}
+
+#[test]
+fn two_fields_in_one_pass_give_each_field_alone_and_visit_what_they_sum() {
+    let mut sim = disturbed_pool("fused_gradients");
+    let s = &mut sim.state;
+    let ws = &mut sim.ws;
     let pairs = &ws.neighbours.pairs;
-    free_surface::flag_dry_walls(p, pairs, s.settings.dx);
+    let p = &s.particles;
     gradient::correction_matrices(p, pairs, true, &mut ws.correction);
     let l = &ws.correction;
-    let p = &*p;
     // Two unrelated, non-linear fields; walls have none, as a laminar phase has no k or ε.
     let field = |f: usize, j: usize| {
         let x = p.position[j];
