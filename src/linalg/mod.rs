@@ -5,6 +5,7 @@ pub mod amg;
 pub mod bicgstab;
 pub mod csr;
 pub mod hierarchy_age;
+mod row_entries;
 #[cfg(test)]
 pub mod test_matrices;
 pub mod vectors;
