@@ -384,10 +384,7 @@ pub fn step<const D: usize>(
     // The free surface (paper §2.2) with the correction matrices: ∇·r and L_i share a pass.
     let pairs = &ws.neighbours.pairs;
     free_surface::flag_dry_walls(p, pairs, s.settings.dx);
-    let mut div = std::mem::take(&mut p.div_position);
-    let correct = s.settings.kernel_correction;
-    gradient::position_sums(p, pairs, correct, &mut div, &mut ws.correction);
-    p.div_position = div;
+    gradient::position_sums(p, pairs, s.settings.kernel_correction, &mut ws.correction);
     free_surface::flag_fluid_surface(p, pairs, s.settings.free_surface_threshold);
 
     // Rheology and phases: |D| (eqs. 17–19), µ(|D|) (§2.4), ρ̃ and µ̃ (eqs. 27–28).
@@ -513,10 +510,7 @@ pub fn step<const D: usize>(
             .map_err(outside)?;
         seconds.neighbours += laps.lap();
         let pairs = &ws.neighbours.pairs;
-        let mut div = std::mem::take(&mut p.div_position);
-        let correct = s.settings.kernel_correction;
-        gradient::position_sums(p, pairs, correct, &mut div, &mut ws.correction);
-        p.div_position = div;
+        gradient::position_sums(p, pairs, s.settings.kernel_correction, &mut ws.correction);
         max_shift_dx = shifting::apply(
             s,
             pairs,

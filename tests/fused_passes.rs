@@ -30,16 +30,19 @@ fn disturbed_pool(name: &str) -> Simulation<2> {
 
 #[test]
 fn one_pass_gives_the_two_passes_to_the_bit() {
-    let sim = disturbed_pool("position_sums");
-    let p = &sim.state.particles;
+    let mut sim = disturbed_pool("position_sums");
+    let p = &mut sim.state.particles;
     let pairs = &sim.ws.neighbours.pairs;
     let n = p.len();
     for enabled in [true, false] {
         let (mut div_apart, mut l_apart) = (vec![0.0; n], Vec::new());
         free_surface::divergence_of_position(p, pairs, &mut div_apart);
         gradient::correction_matrices(p, pairs, enabled, &mut l_apart);
-        let (mut div_fused, mut l_fused) = (vec![0.0; n], Vec::new());
-        gradient::position_sums(p, pairs, enabled, &mut div_fused, &mut l_fused);
+        // Every value must be written by the fused pass.
+        p.div_position.fill(f64::NAN);
+        let mut l_fused = Vec::new();
+        gradient::position_sums(p, pairs, enabled, &mut l_fused);
+        let div_fused = &p.div_position;
         for i in 0..n {
             assert_eq!(div_fused[i].to_bits(), div_apart[i].to_bits(), "∇·r of {i}");
             let bits = |l: &isph::vector::Matrix<2>| l.0.map(|row| row.map(f64::to_bits));

@@ -27,26 +27,30 @@ pub fn correction_matrices<const D: usize>(
         .for_each(|(i, l)| *l = correction_matrix_at(p, pairs, enabled, i));
 }
 
-/// ∇·r (`free_surface::divergence_of_position`) and L_i (`correction_matrices`) of every
-/// particle in one pass: both sum over the same filled neighbours, so the second sum reads the
-/// particle's pairs from cache instead of streaming the pair list again. Each keeps its own
-/// order and arithmetic, so the results are those of the two passes to the bit.
+/// ∇·r (`free_surface::divergence_of_position`, into `p.div_position`) and L_i
+/// (`correction_matrices`) of every particle in one pass: both sum over the same filled
+/// neighbours, so the second sum reads the particle's pairs from cache instead of streaming the
+/// pair list again. Each keeps its own order and arithmetic, so the results are those of the
+/// two passes to the bit.
 pub fn position_sums<const D: usize>(
-    p: &Particles<D>,
+    p: &mut Particles<D>,
     pairs: &PairList<D>,
     enabled: bool,
-    div_position: &mut [f64],
     correction: &mut Vec<Matrix<D>>,
 ) {
+    let mut div_position = std::mem::take(&mut p.div_position);
+    div_position.resize(p.len(), 0.0);
     correction.resize(p.len(), Matrix::identity());
+    let q = &*p;
     div_position
         .par_iter_mut()
         .zip(correction.par_iter_mut())
         .enumerate()
         .for_each(|(i, (div, l))| {
-            *div = free_surface::divergence_of_position_at(p, pairs, i);
-            *l = correction_matrix_at(p, pairs, enabled, i);
+            *div = free_surface::divergence_of_position_at(q, pairs, i);
+            *l = correction_matrix_at(q, pairs, enabled, i);
         });
+    p.div_position = div_position;
 }
 
 /// L_i of particle i (the identity at a dummy, or when `enabled` is false).
