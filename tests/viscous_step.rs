@@ -44,7 +44,7 @@ fn stiff_bingham_steps_are_not_limited_by_viscosity_when_implicit() {
 }
 
 #[test]
-fn a_multigrid_preconditioned_viscous_solve_gives_the_jacobi_flow_in_fewer_iterations() {
+fn factored_viscous_solves_give_the_jacobi_flow_in_fewer_iterations() {
     let run = |preconditioner: &str| {
         let mut sim = channel_with(&[
             "viscous.scheme=implicit".into(),
@@ -62,16 +62,28 @@ fn a_multigrid_preconditioned_viscous_solve_gives_the_jacobi_flow_in_fewer_itera
         (u, iterations)
     };
     let (jacobi, jacobi_iterations) = run("jacobi");
-    let (amg, amg_iterations) = run("amg");
     let scale = jacobi.iter().fold(0.0f64, |m, u| m.max(u.abs()));
-    let worst = jacobi
-        .iter()
-        .zip(&amg)
-        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-    assert!(worst < 1e-3 * scale, "differ by {worst:.3e} of {scale:.3e}");
+    for preconditioner in ["amg", "lu"] {
+        let (u, iterations) = run(preconditioner);
+        let worst = jacobi
+            .iter()
+            .zip(&u)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(
+            worst < 1e-3 * scale,
+            "{preconditioner}: differs by {worst:.3e} of {scale:.3e}"
+        );
+        assert!(
+            2 * iterations < jacobi_iterations,
+            "{preconditioner}: {iterations} against Jacobi's {jacobi_iterations} iterations"
+        );
+    }
+    // The exact factors: at most one iteration a component (none where the start already
+    // solves it), so at most two a step in each of the ten steps.
+    let (_, lu_iterations) = run("lu");
     assert!(
-        2 * amg_iterations < jacobi_iterations,
-        "multigrid {amg_iterations} against Jacobi {jacobi_iterations} iterations"
+        (10..=20).contains(&lu_iterations),
+        "{lu_iterations} against Jacobi's {jacobi_iterations}"
     );
 }
 

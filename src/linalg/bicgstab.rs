@@ -3,8 +3,10 @@
 
 use super::amg::Amg;
 use super::csr::CsrMatrix;
+use super::envelope_lu::EnvelopeLu;
 use super::vectors::{BLOCK, dot, in_order, norm};
 use rayon::prelude::*;
+use std::sync::Arc;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolveReport {
@@ -47,6 +49,46 @@ pub enum Preconditioner {
     /// iteration, but the iterations grow slowly with the resolution (8 → 15 from 1.8 × 10⁴ to
     /// 10⁶ particles in the dam break, where Jacobi's grow like 1/dx).
     Amg,
+    /// M = A's exact LU factors on its envelope (`envelope_lu`): one iteration when fresh,
+    /// more when kept while the matrix drifts. For small stiff systems (the slide's implicit
+    /// viscous rows); where the envelope would hold more than `LU_ENVELOPE_PER_ENTRY` entries
+    /// per matrix entry, or a pivot vanishes, the solve falls back to Jacobi.
+    Lu,
+}
+
+/// The largest envelope the LU preconditioner builds, per entry of the matrix: beyond it the
+/// factors cost more than the Jacobi iterations they save, and their memory grows with the
+/// system's width.
+pub const LU_ENVELOPE_PER_ENTRY: usize = 16;
+
+/// The factors a preconditioner built from the matrix. LU factors are shared: the solvers of
+/// the components of one system each hold them (`BiCgStab::adopt_lu`).
+#[derive(Debug)]
+enum Factors {
+    Amg(Amg),
+    Lu(Arc<EnvelopeLu>),
+}
+
+/// z = M⁻¹ r where M has factors (Jacobi's is fused into the passes that feed it).
+fn apply(
+    factors: &mut Option<Factors>,
+    a: &CsrMatrix,
+    r: &[f64],
+    z: &mut [f64],
+    work: &mut Vec<f64>,
+) {
+    match factors {
+        Some(Factors::Amg(h)) => h.apply(a, r, z),
+        Some(Factors::Lu(lu)) => lu.apply(r, z, work),
+        None => {}
+    }
+}
+
+/// A's LU factors, or none where they should not be built (`Preconditioner::Lu`).
+fn lu_factors(a: &CsrMatrix) -> Option<Arc<EnvelopeLu>> {
+    EnvelopeLu::new(a, LU_ENVELOPE_PER_ENTRY * a.nnz())
+        .ok()
+        .map(Arc::new)
 }
 
 /// Work vectors kept between solves so the time loop does not allocate.
@@ -57,7 +99,9 @@ pub struct BiCgStab {
     /// when the matrix has the same size: for a matrix whose rows stand for the same unknowns
     /// and which changed little (the next step's PPE). Cleared by every solve.
     pub reuse_hierarchy: bool,
-    amg: Option<Amg>,
+    factors: Option<Factors>,
+    /// The permuted vector of an LU solve.
+    lu_work: Vec<f64>,
     r: Vec<f64>,
     r_hat: Vec<f64>,
     p: Vec<f64>,
@@ -72,6 +116,26 @@ pub struct BiCgStab {
 }
 
 impl BiCgStab {
+    /// Builds A's LU factors for this solver's next solve (as `reuse_hierarchy`) and returns
+    /// them for the solvers of the system's other components (`adopt_lu`); none where
+    /// `Preconditioner::Lu` would not build them, and the solve then falls back to Jacobi.
+    pub fn factor_lu(&mut self, a: &CsrMatrix) -> Option<Arc<EnvelopeLu>> {
+        let lu = lu_factors(a);
+        self.adopt_lu(lu.clone());
+        lu
+    }
+
+    /// Solves the next system with these LU factors (Jacobi if none).
+    pub fn adopt_lu(&mut self, lu: Option<Arc<EnvelopeLu>>) {
+        self.preconditioner = if lu.is_some() {
+            Preconditioner::Lu
+        } else {
+            Preconditioner::Jacobi
+        };
+        self.factors = lu.map(Factors::Lu);
+        self.reuse_hierarchy = true;
+    }
+
     /// Solves A x = b starting from the given x (warm start). Converged when
     /// ‖b − A x‖ ≤ tolerance ‖b‖.
     pub fn solve(
@@ -108,13 +172,17 @@ impl BiCgStab {
         }
         self.inv_diag.par_iter_mut().for_each(|d| *d = 1.0 / *d);
         let reuse = std::mem::take(&mut self.reuse_hierarchy);
-        self.amg = match (self.preconditioner, self.amg.take()) {
+        self.factors = match (self.preconditioner, self.factors.take()) {
             (Preconditioner::Jacobi, _) => None,
-            (Preconditioner::Amg, Some(mut kept)) if reuse && kept.rows() == n => {
+            (Preconditioner::Amg, Some(Factors::Amg(mut kept))) if reuse && kept.rows() == n => {
                 kept.refresh_smoother(a);
-                Some(kept)
+                Some(Factors::Amg(kept))
             }
-            (Preconditioner::Amg, _) => Some(Amg::new(a)),
+            (Preconditioner::Amg, _) => Some(Factors::Amg(Amg::new(a))),
+            (Preconditioner::Lu, Some(Factors::Lu(kept))) if reuse && kept.rows() == n => {
+                Some(Factors::Lu(kept))
+            }
+            (Preconditioner::Lu, _) => lu_factors(a).map(Factors::Lu),
         };
 
         let b_norm = norm(b);
@@ -143,7 +211,7 @@ impl BiCgStab {
         // read them, in blocks of `BLOCK` rows; with Jacobi the preconditioner joins the update
         // before it. Five passes an iteration instead of fourteen: at 10⁴ unknowns each pass
         // costs more in thread hand-offs than in arithmetic.
-        let jacobi = self.amg.is_none();
+        let jacobi = self.factors.is_none();
         for it in 1..=max_iterations {
             // Stagnation (no new lowest residual for a long stretch) is cured by a fresh shadow
             // residual as a breakdown is; it does not count once the restarts are used up.
@@ -174,9 +242,13 @@ impl BiCgStab {
                         }
                     }
                 });
-            if let Some(h) = &mut self.amg {
-                h.apply(a, &self.p, &mut self.y);
-            }
+            apply(
+                &mut self.factors,
+                a,
+                &self.p,
+                &mut self.y,
+                &mut self.lu_work,
+            );
             // v = A y, r̂·v
             let r_hat = &self.r_hat;
             let [rv, _] = a.mul_sums(&self.y, &mut self.v, &mut self.partials, |row, v| {
@@ -218,9 +290,13 @@ impl BiCgStab {
                     relative_residual: s_norm,
                 });
             }
-            if let Some(h) = &mut self.amg {
-                h.apply(a, &self.s, &mut self.z);
-            }
+            apply(
+                &mut self.factors,
+                a,
+                &self.s,
+                &mut self.z,
+                &mut self.lu_work,
+            );
             // t = A z, t·t, t·s
             let s_vec = &self.s;
             let [tt, ts] = a.mul_sums(&self.z, &mut self.t, &mut self.partials, |row, t| {
@@ -438,6 +514,42 @@ mod tests {
             .solve(&z, &[1.0, 1.0], &mut [0.0, 0.0], 1e-8, 10)
             .unwrap_err();
         assert_eq!(err, SolveError::ZeroDiagonal { row: 0 });
+    }
+
+    #[test]
+    fn lu_factors_solve_in_one_iteration_and_serve_another_solver() {
+        let a = laplacian(30, 0.2);
+        let b: Vec<f64> = (0..900)
+            .map(|k| ((k * 7919) % 101) as f64 / 101.0 - 0.5)
+            .collect();
+        let mut first = BiCgStab {
+            preconditioner: Preconditioner::Lu,
+            ..Default::default()
+        };
+        let mut x = vec![0.0; 900];
+        let rep = first.solve(&a, &b, &mut x, 1e-10, 100).unwrap();
+        assert_eq!(rep.iterations, 1, "{rep:?}");
+        let lu = first.factor_lu(&a);
+        assert!(lu.is_some());
+        let mut second = BiCgStab::default();
+        second.adopt_lu(lu);
+        let mut y = vec![0.0; 900];
+        let rep = second.solve(&a, &b, &mut y, 1e-10, 100).unwrap();
+        assert_eq!(rep.iterations, 1, "{rep:?}");
+        assert_eq!(second.preconditioner, Preconditioner::Lu);
+    }
+
+    #[test]
+    fn lu_falls_back_to_jacobi_where_the_envelope_is_too_wide() {
+        // A 60 × 60 lattice: its envelope, about 60 wide, holds some 2 × 60³ entries, more
+        // than `LU_ENVELOPE_PER_ENTRY` times the matrix's 5 × 60².
+        let lu = iterations(60, Preconditioner::Lu);
+        let jacobi = iterations(60, Preconditioner::Jacobi);
+        assert_eq!(lu, jacobi);
+        let a = laplacian(60, 0.1);
+        assert!(BiCgStab::default().factor_lu(&a).is_none());
+        // A 10 × 10 one is factored.
+        assert_eq!(iterations(10, Preconditioner::Lu), 1);
     }
 
     #[test]

@@ -136,6 +136,21 @@ impl CsrMatrix {
         s
     }
 
+    /// Every stored entry as f(row, column, value), row by row, and each row's residue as one
+    /// more diagonal entry where it is not zero: the operator `mul` applies.
+    pub fn for_each_entry(&self, mut f: impl FnMut(usize, u32, f64)) {
+        for r in 0..self.rows() {
+            let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
+            for (&c, &v) in self.col[a..b].iter().zip(&self.val[a..b]) {
+                f(r, c, f64::from(v));
+            }
+            match self.residue.get(r) {
+                Some(&residue) if residue != 0.0 => f(r, r as u32, residue),
+                _ => {}
+            }
+        }
+    }
+
     /// Adds v to the diagonal of row r of an assembled matrix (exactly: into its residue).
     pub fn add_to_diagonal(&mut self, r: usize, v: f64) {
         self.residue[r] += v;

@@ -4,6 +4,7 @@
 pub mod amg;
 pub mod bicgstab;
 pub mod csr;
+pub mod envelope_lu;
 pub mod hierarchy_age;
 mod row_entries;
 #[cfg(test)]

@@ -347,7 +347,6 @@ fn predict_implicit<const D: usize>(
         // and the pressure force; 12 % fewer iterations in the Lituya case than from uⁿ.
         component.x.clear();
         component.x.extend_from_slice(&component.b);
-        solver.preconditioner = settings.viscous_preconditioner;
         solver.solve(
             matrix,
             &component.b,
@@ -356,40 +355,61 @@ fn predict_implicit<const D: usize>(
             settings.viscous_max_iterations,
         )
     };
-    let reports: Vec<SolveReport> = if settings.viscous_preconditioner == Preconditioner::Amg {
-        // One multigrid hierarchy serves every component (one matrix) and, like the PPE's,
-        // up to `solver.multigrid_reuse` steps: the components are solved one after the other
-        // by one solver, which keeps its hierarchy between them.
-        let solver = &mut w.solvers[0];
-        let components = &mut w.components;
-        let keep = !inputs.ppe_rebuilds_hierarchy
-            && w.hierarchy
-                .may_serve(&w.particle_of_row, settings.multigrid_reuse);
-        let mut solve_all = |keep: bool| -> Result<Vec<SolveReport>, SolveError> {
-            (0..D)
-                .map(|c| {
-                    solver.reuse_hierarchy = keep || c > 0;
-                    solve(c, &mut components[c], solver)
-                })
-                .collect()
-        };
-        let (reports, kept) = match solve_all(keep) {
-            // A kept hierarchy that no longer carries the solve: once more with a new one.
-            Err(_) if keep => (solve_all(false)?, false),
-            result => (result?, keep),
-        };
-        let total = reports.iter().map(|r| r.iterations).sum();
-        w.hierarchy.record(&w.particle_of_row, kept, total);
-        reports
-    } else {
-        // Jacobi: the components are solved side by side, each on its own thread where the
-        // pool has two, instead of each splitting its short passes.
-        w.components
+    let side_by_side = |components: &mut Vec<ComponentSolve>, solvers: &mut Vec<BiCgStab>| {
+        // Each component on its own thread where the pool has two, instead of each splitting
+        // its short passes.
+        components
             .par_iter_mut()
-            .zip(w.solvers.par_iter_mut())
+            .zip(solvers.par_iter_mut())
             .enumerate()
             .map(|(c, (component, solver))| solve(c, component, solver))
-            .collect::<Result<_, _>>()?
+            .collect::<Result<Vec<SolveReport>, SolveError>>()
+    };
+    let reports = match settings.viscous_preconditioner {
+        Preconditioner::Amg => {
+            // One multigrid hierarchy serves every component (one matrix) and, like the PPE's,
+            // up to `solver.multigrid_reuse` steps: the components are solved one after the
+            // other by one solver, which keeps its hierarchy between them.
+            let solver = &mut w.solvers[0];
+            solver.preconditioner = Preconditioner::Amg;
+            let components = &mut w.components;
+            let keep = !inputs.ppe_rebuilds_hierarchy
+                && w.hierarchy
+                    .may_serve(&w.particle_of_row, settings.multigrid_reuse);
+            let mut solve_all = |keep: bool| -> Result<Vec<SolveReport>, SolveError> {
+                (0..D)
+                    .map(|c| {
+                        solver.reuse_hierarchy = keep || c > 0;
+                        solve(c, &mut components[c], solver)
+                    })
+                    .collect()
+            };
+            let (reports, kept) = match solve_all(keep) {
+                // A kept hierarchy that no longer carries the solve: once more with a new one.
+                Err(_) if keep => (solve_all(false)?, false),
+                result => (result?, keep),
+            };
+            let total = reports.iter().map(|r| r.iterations).sum();
+            w.hierarchy.record(&w.particle_of_row, kept, total);
+            reports
+        }
+        Preconditioner::Lu => {
+            // One factorisation serves every component (one matrix), the components then
+            // solved side by side. A new one every step: the slide's matrix changes too much
+            // for a step's factors to carry the next.
+            let (first, others) = w.solvers.split_first_mut().expect("D ≥ 1 solvers");
+            let lu = first.factor_lu(matrix);
+            for solver in others {
+                solver.adopt_lu(lu.clone());
+            }
+            side_by_side(&mut w.components, &mut w.solvers)?
+        }
+        Preconditioner::Jacobi => {
+            for solver in &mut w.solvers {
+                solver.preconditioner = Preconditioner::Jacobi;
+            }
+            side_by_side(&mut w.components, &mut w.solvers)?
+        }
     };
     let iterations = reports.iter().map(|r| r.iterations).sum();
     for (c, component) in w.components.iter().enumerate() {
