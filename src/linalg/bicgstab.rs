@@ -84,11 +84,16 @@ fn apply(
     }
 }
 
-/// A's LU factors, or none where they should not be built (`Preconditioner::Lu`).
-fn lu_factors(a: &CsrMatrix) -> Option<Arc<EnvelopeLu>> {
-    EnvelopeLu::new(a, LU_ENVELOPE_PER_ENTRY * a.nnz())
+/// A's LU factors, or none where they should not be built (`Preconditioner::Lu`), in the
+/// memory of the factors held where no other solver shares them.
+fn lu_factors(held: Option<Factors>, a: &CsrMatrix) -> Option<Arc<EnvelopeLu>> {
+    let mut lu = match held {
+        Some(Factors::Lu(lu)) => Arc::try_unwrap(lu).unwrap_or_default(),
+        _ => EnvelopeLu::default(),
+    };
+    lu.refactor(a, LU_ENVELOPE_PER_ENTRY * a.nnz())
         .ok()
-        .map(Arc::new)
+        .map(|()| Arc::new(lu))
 }
 
 /// Work vectors kept between solves so the time loop does not allocate.
@@ -120,12 +125,13 @@ impl BiCgStab {
     /// them for the solvers of the system's other components (`adopt_lu`); none where
     /// `Preconditioner::Lu` would not build them, and the solve then falls back to Jacobi.
     pub fn factor_lu(&mut self, a: &CsrMatrix) -> Option<Arc<EnvelopeLu>> {
-        let lu = lu_factors(a);
+        let lu = lu_factors(self.factors.take(), a);
         self.adopt_lu(lu.clone());
         lu
     }
 
-    /// Solves the next system with these LU factors (Jacobi if none).
+    /// Solves the next system with these LU factors (Jacobi if none). `adopt_lu(None)` also lets
+    /// go of the factors held, so that the solver that built them can rebuild them in place.
     pub fn adopt_lu(&mut self, lu: Option<Arc<EnvelopeLu>>) {
         self.preconditioner = if lu.is_some() {
             Preconditioner::Lu
@@ -182,7 +188,7 @@ impl BiCgStab {
             (Preconditioner::Lu, Some(Factors::Lu(kept))) if reuse && kept.rows() == n => {
                 Some(Factors::Lu(kept))
             }
-            (Preconditioner::Lu, _) => lu_factors(a).map(Factors::Lu),
+            (Preconditioner::Lu, held) => lu_factors(held, a).map(Factors::Lu),
         };
 
         let b_norm = norm(b);

@@ -15,8 +15,9 @@ use std::collections::VecDeque;
 /// column (row) `first[k]` to k − 1, in the reordered numbering.
 #[derive(Clone, Debug, Default)]
 pub struct EnvelopeLu {
-    /// The original row of each reordered one.
+    /// The original row of each reordered one, and the reordered row of each original one.
     order: Vec<u32>,
+    position: Vec<u32>,
     /// The first column of row k of L, and the first row of column k of U.
     first: Vec<u32>,
     /// Where row k of L and column k of U start in `lower` and `upper`.
@@ -38,53 +39,62 @@ impl EnvelopeLu {
     /// Factors A, or reports why not: a vanishing pivot, or an envelope of more than
     /// `max_entries` entries (L and U together), which a direct solve should not attempt.
     pub fn new(a: &CsrMatrix, max_entries: usize) -> Result<Self, FactorError> {
+        let mut lu = EnvelopeLu::default();
+        lu.refactor(a, max_entries)?;
+        Ok(lu)
+    }
+
+    /// Factors A in place of the factors held, reusing their memory (as `new`).
+    pub fn refactor(&mut self, a: &CsrMatrix, max_entries: usize) -> Result<(), FactorError> {
         let n = a.rows();
-        let order = reverse_cuthill_mckee(a);
-        let mut position = vec![0u32; n];
-        for (k, &r) in order.iter().enumerate() {
+        self.order = reverse_cuthill_mckee(a);
+        let position = &mut self.position;
+        position.resize(n, 0);
+        for (k, &r) in self.order.iter().enumerate() {
             position[r as usize] = k as u32;
         }
         // The symmetric profile of A + Aᵀ: what L's rows and U's columns must hold.
-        let mut first: Vec<u32> = (0..n as u32).collect();
+        self.first.clear();
+        self.first.extend(0..n as u32);
+        let first = &mut self.first;
         a.for_each_entry(|r, c, _| {
             let (r, c) = (position[r], position[c as usize]);
             let (low, high) = if r < c { (r, c) } else { (c, r) };
             let f = &mut first[high as usize];
             *f = (*f).min(low);
         });
-        let mut start = Vec::with_capacity(n + 1);
+        self.start.clear();
         let mut total = 0;
-        for (k, &f) in first.iter().enumerate() {
-            start.push(total);
+        for (k, &f) in self.first.iter().enumerate() {
+            self.start.push(total);
             total += k - f as usize;
         }
-        start.push(total);
+        self.start.push(total);
         if 2 * total > max_entries {
             return Err(FactorError::TooLarge {
                 entries: 2 * total,
                 limit: max_entries,
             });
         }
-        let mut lu = EnvelopeLu {
-            order,
-            first,
-            start,
-            lower: vec![0.0; total],
-            upper: vec![0.0; total],
-            diagonal: vec![0.0; n],
-        };
+        for v in [&mut self.lower, &mut self.upper] {
+            v.clear();
+            v.resize(total, 0.0);
+        }
+        self.diagonal.clear();
+        self.diagonal.resize(n, 0.0);
+        let (first, start, position) = (&self.first, &self.start, &self.position);
+        let (lower, upper, diagonal) = (&mut self.lower, &mut self.upper, &mut self.diagonal);
         a.for_each_entry(|r, c, v| {
             let (r, c) = (position[r] as usize, position[c as usize] as usize);
             if r == c {
-                lu.diagonal[r] += v;
+                diagonal[r] += v;
             } else if r > c {
-                lu.lower[lu.start[r] + c - lu.first[r] as usize] += v;
+                lower[start[r] + c - first[r] as usize] += v;
             } else {
-                lu.upper[lu.start[c] + r - lu.first[c] as usize] += v;
+                upper[start[c] + r - first[c] as usize] += v;
             }
         });
-        lu.factor()?;
-        Ok(lu)
+        self.factor()
     }
 
     pub fn rows(&self) -> usize {

@@ -398,10 +398,11 @@ fn predict_implicit<const D: usize>(
             // solved side by side. A new one every step: the slide's matrix changes too much
             // for a step's factors to carry the next.
             let (first, others) = w.solvers.split_first_mut().expect("D ≥ 1 solvers");
+            others.iter_mut().for_each(|solver| solver.adopt_lu(None));
             let lu = first.factor_lu(matrix);
-            for solver in others {
-                solver.adopt_lu(lu.clone());
-            }
+            others
+                .iter_mut()
+                .for_each(|solver| solver.adopt_lu(lu.clone()));
             side_by_side(&mut w.components, &mut w.solvers)?
         }
         Preconditioner::Jacobi => {
