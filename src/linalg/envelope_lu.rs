@@ -300,20 +300,19 @@ mod tests {
             .collect()
     }
 
-    fn max_residual(a: &CsrMatrix, b: &[f64], x: &[f64]) -> f64 {
+    /// The largest |b − A x| where x is solved for with A's factors.
+    fn residual_of_solve(a: &CsrMatrix, b: &[f64]) -> f64 {
+        let lu = EnvelopeLu::new(a, usize::MAX).unwrap();
+        let mut x = vec![0.0; b.len()];
+        lu.apply(b, &mut x, &mut Vec::new());
         let mut r = vec![0.0; b.len()];
-        a.residual(b, x, &mut r);
+        a.residual(b, &x, &mut r);
         r.iter().fold(0.0, |m, v| m.max(v.abs()))
     }
 
     #[test]
     fn solves_a_nonsymmetric_laplacian_to_rounding() {
-        let a = laplacian(30, 0.2);
-        let b = scrambled(900);
-        let lu = EnvelopeLu::new(&a, usize::MAX).unwrap();
-        let mut x = vec![0.0; 900];
-        lu.apply(&b, &mut x, &mut Vec::new());
-        let residual = max_residual(&a, &b, &x);
+        let residual = residual_of_solve(&laplacian(30, 0.2), &scrambled(900));
         assert!(residual < 1e-12, "max residual {residual}");
     }
 
@@ -338,10 +337,7 @@ mod tests {
             entries.push((r as u32, 1.0 / 3.0));
             0.0
         });
-        let lu = EnvelopeLu::new(&a, usize::MAX).unwrap();
-        let mut x = vec![0.0; 400];
-        lu.apply(&b, &mut x, &mut Vec::new());
-        let residual = max_residual(&a, &b, &x);
+        let residual = residual_of_solve(&a, &b);
         assert!(residual < 1e-12, "max residual {residual}");
     }
 
@@ -373,10 +369,7 @@ mod tests {
             "{} entries",
             lu.entries()
         );
-        let b = scrambled(w * l);
-        let mut x = vec![0.0; w * l];
-        lu.apply(&b, &mut x, &mut Vec::new());
-        assert!(max_residual(&a, &b, &x) < 1e-12);
+        assert!(residual_of_solve(&a, &scrambled(w * l)) < 1e-12);
     }
 
     #[test]
