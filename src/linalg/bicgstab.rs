@@ -56,9 +56,9 @@ pub enum Preconditioner {
     Lu,
 }
 
-/// The largest envelope the LU preconditioner builds, per entry of the matrix: beyond it the
-/// factors cost more than the Jacobi iterations they save, and their memory grows with the
-/// system's width.
+/// The largest envelope the LU preconditioner builds, per entry of the matrix: a guard against
+/// wide systems, whose factors' memory and work grow with the width where their entries do not
+/// (the Lituya slide's: about 3 per entry).
 pub const LU_ENVELOPE_PER_ENTRY: usize = 16;
 
 /// The factors a preconditioner built from the matrix. LU factors are shared: the solvers of
