@@ -18,6 +18,7 @@ pub struct EnvelopeLu {
     /// The original row of each reordered one, and the reordered row of each original one.
     order: Vec<u32>,
     position: Vec<u32>,
+    ordering: OrderingScratch,
     /// The first column of row k of L, and the first row of column k of U.
     first: Vec<u32>,
     /// Where row k of L and column k of U start in `lower` and `upper`.
@@ -47,7 +48,7 @@ impl EnvelopeLu {
     /// Factors A in place of the factors held, reusing their memory (as `new`).
     pub fn refactor(&mut self, a: &CsrMatrix, max_entries: usize) -> Result<(), FactorError> {
         let n = a.rows();
-        self.order = reverse_cuthill_mckee(a);
+        reverse_cuthill_mckee(a, &mut self.order, &mut self.ordering);
         let position = &mut self.position;
         position.resize(n, 0);
         for (k, &r) in self.order.iter().enumerate() {
@@ -201,11 +202,12 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// from a far node of each connected part, neighbours by rising degree, then reversed. It keeps
 /// a row's neighbours close to it in the numbering, so the envelope stays narrow: for a layer of
 /// particles, about its thickness times the kernel's reach.
-fn reverse_cuthill_mckee(a: &CsrMatrix) -> Vec<u32> {
+fn reverse_cuthill_mckee(a: &CsrMatrix, order: &mut Vec<u32>, w: &mut OrderingScratch) {
     let n = a.rows();
-    let degree: Vec<u32> = (0..n)
-        .map(|r| a.row_start[r + 1] - a.row_start[r])
-        .collect();
+    w.degree.clear();
+    w.degree
+        .extend((0..n).map(|r| a.row_start[r + 1] - a.row_start[r]));
+    let degree = &w.degree;
     let neighbours = |r: usize| {
         let (s, e) = (a.row_start[r] as usize, a.row_start[r + 1] as usize);
         a.col[s..e]
@@ -213,14 +215,20 @@ fn reverse_cuthill_mckee(a: &CsrMatrix) -> Vec<u32> {
             .map(|&c| c as usize)
             .filter(move |&c| c != r)
     };
-    let mut order = Vec::with_capacity(n);
-    let mut placed = vec![false; n];
-    let mut level = vec![u32::MAX; n];
-    let mut queue = VecDeque::new();
-    let mut scratch = Vec::new();
-    let mut by_degree: Vec<u32> = (0..n as u32).collect();
-    by_degree.sort_by_key(|&r| (degree[r as usize], r));
-    for &seed in &by_degree {
+    order.clear();
+    w.placed.clear();
+    w.placed.resize(n, false);
+    w.level.clear();
+    w.level.resize(n, u32::MAX);
+    w.queue.clear();
+    w.by_degree.clear();
+    w.by_degree.extend(0..n as u32);
+    // The keys are distinct, so an unstable sort gives the stable order (without its buffer).
+    w.by_degree
+        .sort_unstable_by_key(|&r| (degree[r as usize], r));
+    let (placed, level, queue, scratch) =
+        (&mut w.placed, &mut w.level, &mut w.queue, &mut w.neighbours);
+    for &seed in &w.by_degree {
         if placed[seed as usize] {
             continue;
         }
@@ -229,7 +237,7 @@ fn reverse_cuthill_mckee(a: &CsrMatrix) -> Vec<u32> {
         let mut start = seed as usize;
         let mut depth = 0;
         loop {
-            let (last, d) = last_level(start, &neighbours, &degree, &mut level, &mut scratch);
+            let (last, d) = last_level(start, &neighbours, degree, level, scratch);
             if d <= depth {
                 break;
             }
@@ -241,16 +249,26 @@ fn reverse_cuthill_mckee(a: &CsrMatrix) -> Vec<u32> {
             order.push(r as u32);
             scratch.clear();
             scratch.extend(neighbours(r).filter(|&c| !placed[c]).map(|c| c as u32));
-            scratch.sort_by_key(|&c| (degree[c as usize], c));
+            scratch.sort_unstable_by_key(|&c| (degree[c as usize], c));
             scratch.dedup();
-            for &c in &scratch {
+            for &c in scratch.iter() {
                 placed[c as usize] = true;
                 queue.push_back(c as usize);
             }
         }
     }
     order.reverse();
-    order
+}
+
+/// The work arrays of `reverse_cuthill_mckee`, kept between factorisations.
+#[derive(Clone, Debug, Default)]
+struct OrderingScratch {
+    degree: Vec<u32>,
+    placed: Vec<bool>,
+    level: Vec<u32>,
+    queue: VecDeque<usize>,
+    neighbours: Vec<u32>,
+    by_degree: Vec<u32>,
 }
 
 /// Breadth-first levels from `start`: the lowest-degree node of the deepest level, and its depth.
