@@ -1,7 +1,7 @@
 //! Crash-safe whole-file writes: write a sibling temporary, fsync it, rename it over the target.
 
 use std::fs::{self, File};
-use std::io::{self, Write};
+use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -11,8 +11,17 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 /// Replaces `path` with `bytes` so that readers (and a crash) see either the old file or the
 /// whole new one, never a prefix.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_atomic_with(path, |out| out.write_all(bytes))
+}
+
+/// As [`write_atomic`], with the contents streamed by `write` through a buffer, so that a large
+/// file (a frame of 10⁶ particles) is never held in memory whole.
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> io::Result<()> {
     let tmp = temp_sibling(path)?;
-    let result = write_and_rename(&tmp, path, bytes);
+    let result = write_and_rename(&tmp, path, write);
     if result.is_err() {
         let _ = fs::remove_file(&tmp);
     }
@@ -33,9 +42,14 @@ fn temp_sibling(path: &Path) -> io::Result<PathBuf> {
     Ok(path.with_file_name(tmp_name))
 }
 
-fn write_and_rename(tmp: &Path, path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let mut file = File::create(tmp)?;
-    file.write_all(bytes)?;
+fn write_and_rename(
+    tmp: &Path,
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> io::Result<()> {
+    let mut out = BufWriter::with_capacity(1 << 16, File::create(tmp)?);
+    write(&mut out)?;
+    let file = out.into_inner().map_err(io::IntoInnerError::into_error)?;
     // The data must be on disk before the rename is, or a power loss can expose an empty file.
     file.sync_all()?;
     drop(file);

@@ -1,14 +1,13 @@
 //! One frame as a VTK XML UnstructuredGrid (.vtu): inline base64 binary, `header_type="UInt64"`,
 //! little endian, one VTK_VERTEX cell per particle so ParaView shows the points directly.
 
-use std::fmt::Write as _;
-use std::io;
+use std::io::{self, Write};
 use std::path::Path;
 
-use base64::Engine as _;
 use base64::engine::general_purpose::STANDARD;
+use base64::write::EncoderWriter;
 
-use crate::output::atomic::write_atomic;
+use crate::output::atomic::write_atomic_with;
 use crate::particles::Particles;
 
 /// VTK cell type of a single point.
@@ -43,73 +42,30 @@ pub struct Field<'a> {
     pub data: FieldData<'a>,
 }
 
-/// The whole .vtu file as bytes.
+/// The whole .vtu file as bytes: what [`write_vtu`] streams to a file.
 ///
 /// # Panics
-/// If a field's length differs from the number of points ([`write_vtu`] checks this first
-/// and returns an error instead).
+/// If a field's length differs from the number of points ([`write_vtu`] returns an error
+/// instead).
 pub fn encode_vtu(points: &[[f64; 3]], fields: &[Field]) -> Vec<u8> {
-    let n = points.len();
-    for f in fields {
-        assert_eq!(
-            f.data.len(),
-            n,
-            "field `{}` has {} values for {n} points",
-            f.name,
-            f.data.len()
-        );
+    if let Err(e) = check_lengths(points, fields) {
+        panic!("{e}");
     }
-    let mut xml = String::new();
-    xml.push_str("<?xml version=\"1.0\"?>\n");
-    xml.push_str(
-        "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" \
-         header_type=\"UInt64\">\n",
-    );
-    xml.push_str("  <UnstructuredGrid>\n");
-    let _ = writeln!(
-        xml,
-        "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">"
-    );
-
-    xml.push_str("      <PointData>\n");
-    for f in fields {
-        let (ty, comps, raw) = match f.data {
-            FieldData::Scalar(v) => ("Float64", 1, payload(v.iter().copied(), f64::to_le_bytes)),
-            FieldData::Vector(v) => (
-                "Float64",
-                3,
-                payload(v.iter().flatten().copied(), f64::to_le_bytes),
-            ),
-            FieldData::Int(v) => ("Int32", 1, payload(v.iter().copied(), i32::to_le_bytes)),
-        };
-        data_array(&mut xml, ty, Some(f.name), comps, &raw);
-    }
-    xml.push_str("      </PointData>\n");
-
-    xml.push_str("      <Points>\n");
-    let coords = payload(points.iter().flatten().copied(), f64::to_le_bytes);
-    data_array(&mut xml, "Float64", None, 3, &coords);
-    xml.push_str("      </Points>\n");
-
-    xml.push_str("      <Cells>\n");
-    let connectivity = payload(0..n as i64, i64::to_le_bytes);
-    data_array(&mut xml, "Int64", Some("connectivity"), 1, &connectivity);
-    let offsets = payload(1..=n as i64, i64::to_le_bytes);
-    data_array(&mut xml, "Int64", Some("offsets"), 1, &offsets);
-    let types = payload(std::iter::repeat_n(VTK_VERTEX, n), u8::to_le_bytes);
-    data_array(&mut xml, "UInt8", Some("types"), 1, &types);
-    xml.push_str("      </Cells>\n");
-
-    xml.push_str("    </Piece>\n");
-    xml.push_str("  </UnstructuredGrid>\n");
-    xml.push_str("</VTKFile>\n");
-    xml.into_bytes()
+    let mut out = Vec::new();
+    stream_vtu(&mut out, points, fields).expect("writing to memory does not fail");
+    out
 }
 
-/// Writes a .vtu atomically; a field of the wrong length is an `InvalidInput` error.
+/// Writes a .vtu atomically, streamed (a frame is never held in memory whole); a field of the
+/// wrong length is an `InvalidInput` error.
 pub fn write_vtu(path: &Path, points: &[[f64; 3]], fields: &[Field]) -> io::Result<()> {
-    if let Some(f) = fields.iter().find(|f| f.data.len() != points.len()) {
-        return Err(io::Error::new(
+    check_lengths(points, fields)?;
+    write_atomic_with(path, |out| stream_vtu(out, points, fields))
+}
+
+fn check_lengths(points: &[[f64; 3]], fields: &[Field]) -> io::Result<()> {
+    match fields.iter().find(|f| f.data.len() != points.len()) {
+        Some(f) => Err(io::Error::new(
             io::ErrorKind::InvalidInput,
             format!(
                 "field `{}` has {} values for {} points",
@@ -117,9 +73,70 @@ pub fn write_vtu(path: &Path, points: &[[f64; 3]], fields: &[Field]) -> io::Resu
                 f.data.len(),
                 points.len()
             ),
-        ));
+        )),
+        None => Ok(()),
     }
-    write_atomic(path, &encode_vtu(points, fields))
+}
+
+fn stream_vtu(out: &mut dyn Write, points: &[[f64; 3]], fields: &[Field]) -> io::Result<()> {
+    let n = points.len();
+    out.write_all(b"<?xml version=\"1.0\"?>\n")?;
+    out.write_all(
+        b"<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" \
+          header_type=\"UInt64\">\n",
+    )?;
+    out.write_all(b"  <UnstructuredGrid>\n")?;
+    writeln!(
+        out,
+        "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">"
+    )?;
+
+    out.write_all(b"      <PointData>\n")?;
+    for f in fields {
+        let name = Some(f.name);
+        match f.data {
+            FieldData::Scalar(v) => {
+                data_array(out, "Float64", name, 1, v.iter().copied(), f64::to_le_bytes)?
+            }
+            FieldData::Vector(v) => data_array(
+                out,
+                "Float64",
+                name,
+                3,
+                v.iter().flatten().copied(),
+                f64::to_le_bytes,
+            )?,
+            FieldData::Int(v) => {
+                data_array(out, "Int32", name, 1, v.iter().copied(), i32::to_le_bytes)?
+            }
+        }
+    }
+    out.write_all(b"      </PointData>\n")?;
+
+    out.write_all(b"      <Points>\n")?;
+    let coords = points.iter().flatten().copied();
+    data_array(out, "Float64", None, 3, coords, f64::to_le_bytes)?;
+    out.write_all(b"      </Points>\n")?;
+
+    out.write_all(b"      <Cells>\n")?;
+    let connectivity = 0..n as i64;
+    data_array(
+        out,
+        "Int64",
+        Some("connectivity"),
+        1,
+        connectivity,
+        i64::to_le_bytes,
+    )?;
+    let offsets = 1..=n as i64;
+    data_array(out, "Int64", Some("offsets"), 1, offsets, i64::to_le_bytes)?;
+    let types = std::iter::repeat_n(VTK_VERTEX, n);
+    data_array(out, "UInt8", Some("types"), 1, types, u8::to_le_bytes)?;
+    out.write_all(b"      </Cells>\n")?;
+
+    out.write_all(b"    </Piece>\n")?;
+    out.write_all(b"  </UnstructuredGrid>\n")?;
+    out.write_all(b"</VTKFile>\n")
 }
 
 /// Builds the standard particle fields: velocity (3 comps), pressure, density, kind (Int: 0 fluid,
@@ -223,27 +240,40 @@ fn pad3<const D: usize>(x: &[f64; D]) -> [f64; 3] {
     std::array::from_fn(|k| if k < D { x[k] } else { 0.0 })
 }
 
-/// The UInt64 byte count followed by the little-endian values: VTK's layout for
-/// uncompressed binary with `header_type="UInt64"`.
-fn payload<T, const N: usize>(values: impl Iterator<Item = T>, le: fn(T) -> [u8; N]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(8 + values.size_hint().0 * N);
-    out.extend_from_slice(&[0; 8]);
-    for v in values {
-        out.extend_from_slice(&le(v));
-    }
-    let bytes = (out.len() - 8) as u64;
-    out[..8].copy_from_slice(&bytes.to_le_bytes());
-    out
-}
+/// Bytes of values gathered before each write to the base64 encoder.
+const CHUNK_BYTES: usize = 1 << 15;
 
-fn data_array(xml: &mut String, ty: &str, name: Option<&str>, comps: usize, raw: &[u8]) {
-    let _ = write!(xml, "        <DataArray type=\"{ty}\"");
+/// One DataArray: the UInt64 byte count followed by the little-endian values, base64-encoded
+/// as one stream (VTK's layout for uncompressed binary with `header_type="UInt64"`). Every
+/// value has `comps` components, so the count is the iterator's length times N bytes.
+fn data_array<T, const N: usize>(
+    out: &mut dyn Write,
+    ty: &str,
+    name: Option<&str>,
+    comps: usize,
+    values: impl Iterator<Item = T> + Clone,
+    le: fn(T) -> [u8; N],
+) -> io::Result<()> {
+    write!(out, "        <DataArray type=\"{ty}\"")?;
     if let Some(name) = name {
-        let _ = write!(xml, " Name=\"{}\"", escape_xml(name));
+        write!(out, " Name=\"{}\"", escape_xml(name))?;
     }
-    let _ = write!(xml, " NumberOfComponents=\"{comps}\" format=\"binary\">");
-    STANDARD.encode_string(raw, xml);
-    xml.push_str("</DataArray>\n");
+    write!(out, " NumberOfComponents=\"{comps}\" format=\"binary\">")?;
+    let bytes = (values.clone().count() * N) as u64;
+    let mut encoder = EncoderWriter::new(&mut *out, &STANDARD);
+    encoder.write_all(&bytes.to_le_bytes())?;
+    let mut chunk = Vec::with_capacity(CHUNK_BYTES + N);
+    for v in values {
+        chunk.extend_from_slice(&le(v));
+        if chunk.len() >= CHUNK_BYTES {
+            encoder.write_all(&chunk)?;
+            chunk.clear();
+        }
+    }
+    encoder.write_all(&chunk)?;
+    encoder.finish()?;
+    drop(encoder);
+    out.write_all(b"</DataArray>\n")
 }
 
 /// Escapes text for use inside a double-quoted XML attribute.
@@ -355,6 +385,30 @@ mod tests {
         ))
         .unwrap();
         assert!(xml.contains("Name=\"a&lt;&quot;b&quot;&amp;\""));
+    }
+
+    /// A field of several encoder chunks, streamed to a file, is the base64 of its byte count
+    /// and values encoded in one piece, and the file is the in-memory encoding.
+    #[test]
+    fn streamed_arrays_match_one_piece_encoding() {
+        use base64::Engine as _;
+        let n = 3 * CHUNK_BYTES / 8 + 5;
+        let values: Vec<f64> = (0..n).map(|k| (k as f64).sin() * 1e3).collect();
+        let points = vec![[0.5, -1.0, 0.0]; n];
+        let fields = [Field {
+            name: "s",
+            data: FieldData::Scalar(&values),
+        }];
+        let path = std::env::temp_dir().join(format!("isph-vtu-chunks-{}.vtu", std::process::id()));
+        write_vtu(&path, &points, &fields).unwrap();
+        let written = std::fs::read(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(written, encode_vtu(&points, &fields));
+
+        let mut raw = ((8 * n) as u64).to_le_bytes().to_vec();
+        raw.extend(values.iter().flat_map(|v| v.to_le_bytes()));
+        let expected = format!("format=\"binary\">{}</DataArray>", STANDARD.encode(&raw));
+        assert!(String::from_utf8(written).unwrap().contains(&expected));
     }
 
     #[test]
