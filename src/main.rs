@@ -82,6 +82,10 @@ enum Command {
         /// Runs at once (default: the core count).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Runs of each point, time.dt_max scaled by 1, 1.005, 0.995, 1.01, …, so that the
+        /// rounding differs; their statistics go to sweep_stats.csv.
+        #[arg(long, default_value_t = 1)]
+        draws: usize,
     },
     /// Write DIR/report.md and figures from a landslide run's probes (isph run does this at the
     /// end of every run with an `impact` probe).
@@ -289,13 +293,14 @@ fn real_main() -> Result<()> {
             sets,
             out,
             jobs,
+            draws,
         } => {
             let c = case::load(&case, &sets)?;
             let out =
                 out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep_{}", c.name)));
             let jobs =
                 jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            let table = isph::sweep::sweep(&case, &vary, &sets, &out, jobs)?;
+            let table = isph::sweep::sweep(&case, &vary, &sets, &out, jobs, draws)?;
             println!("{}", table.display());
         }
         Command::Report { dir } => match isph::report::write(&dir)? {

@@ -1,5 +1,11 @@
-//! `isph sweep CASE --vary key=v1,v2 …`: the grid of cases, each run by its own `isph run`
-//! process in its own folder, then one table (CSV and PNG) of the key measurements.
+//! `isph sweep CASE --vary key=v1,v2 … [--draws N]`: the grid of cases, each run by its own
+//! `isph run` process in its own folder, then one table (CSV and PNG) of the key measurements.
+//!
+//! With `--draws N` each grid point runs N times, `time.dt_max` scaled by 1, 1.005, 0.995,
+//! 1.01, 0.99, …: where the cap sets some steps (the Lituya experiment before its impact) the
+//! step sequence and so the rounding differ from draw to draw, and a flow that amplifies
+//! rounding (a splash) gives a scattered result of which one run is a single sample. The
+//! draws' mean, standard deviation and standard error go to `sweep_stats.csv`.
 
 use crate::output::write_table;
 use crate::plot::{Figure, Style, save_png};
@@ -91,8 +97,9 @@ fn measurements(dir: &Path) -> Vec<f64> {
     ]
 }
 
-pub const COLUMNS: [&str; 9] = [
+pub const COLUMNS: [&str; 10] = [
     "point",
+    "draw",
     "finished",
     "wall_time_s",
     "impact_mean_speed_m_s",
@@ -103,24 +110,116 @@ pub const COLUMNS: [&str; 9] = [
     "max_runup_clumps_m",
 ];
 
-/// Runs the grid with up to `jobs` runs at once and writes `out/sweep.csv` (one row per grid
-/// point, `out/points.txt` naming each point's settings) and `out/sweep.png`.
+/// The measurements of `COLUMNS` that `sweep_stats.csv` summarises (their column indices).
+const SUMMARISED: std::ops::Range<usize> = 4..10;
+
+/// Relative step between draws' `time.dt_max`.
+pub const DRAW_STEP: f64 = 0.005;
+
+/// The factor on `time.dt_max` of draw `d`: 1, then 1 + δ, 1 − δ, 1 + 2δ, 1 − 2δ, …
+pub fn draw_factor(d: usize) -> f64 {
+    let k = d.div_ceil(2) as f64;
+    if d % 2 == 1 {
+        1.0 + DRAW_STEP * k
+    } else {
+        1.0 - DRAW_STEP * k
+    }
+}
+
+/// `dt_max` times the draw's factor, to six significant digits (0.002 gives 0.00201, 0.00199, …).
+fn drawn_dt_max(dt_max: f64, d: usize) -> String {
+    let v: f64 = format!("{:.5e}", dt_max * draw_factor(d))
+        .parse()
+        .expect("a formatted float parses");
+    format!("time.dt_max={v}")
+}
+
+/// Mean, sample standard deviation, standard error of the mean, minimum and maximum of the
+/// finite values (NaNs where none).
+pub fn statistics(values: &[f64]) -> [f64; 5] {
+    let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return [f64::NAN; 5];
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let sd = if v.len() > 1 {
+        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        f64::NAN
+    };
+    let (min, max) = v
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    [mean, sd, sd / n.sqrt(), min, max]
+}
+
+/// One run of the sweep: its grid point, its draw, its settings and its folder.
+struct Run {
+    point: usize,
+    draw: usize,
+    sets: Vec<String>,
+    dir: PathBuf,
+}
+
+/// The runs of every grid point, `draws` of each (their settings checked as cases first, so a
+/// typo fails before anything runs).
+fn plan(
+    case: &Path,
+    points: &[Vec<String>],
+    sets: &[String],
+    out: &Path,
+    draws: usize,
+) -> Result<Vec<Run>> {
+    let mut runs = Vec::new();
+    for (k, point) in points.iter().enumerate() {
+        let all: Vec<String> = sets.iter().chain(point).cloned().collect();
+        let c = crate::case::load(case, &all).with_context(|| format!("grid point {point:?}"))?;
+        if draws > 1 && point.iter().any(|s| s.starts_with("time.dt_max=")) {
+            bail!("--draws varies time.dt_max itself; take it out of --vary");
+        }
+        for d in 0..draws {
+            let (mut run_sets, mut dir) = (all.clone(), label(point));
+            if draws > 1 {
+                run_sets.push(drawn_dt_max(c.time.dt_max, d));
+                dir = if dir.is_empty() {
+                    format!("draw_{d}")
+                } else {
+                    format!("{dir}__draw_{d}")
+                };
+            }
+            runs.push(Run {
+                point: k,
+                draw: d,
+                sets: run_sets,
+                dir: out.join(dir),
+            });
+        }
+    }
+    Ok(runs)
+}
+
+/// Runs the grid with up to `jobs` runs at once, `draws` runs a point, and writes `out/sweep.csv`
+/// (one row per run; `out/points.txt` names each point's settings), `out/sweep.png` and, with
+/// more than one draw, `out/sweep_stats.csv` (one row per point).
 pub fn sweep(
     case: &Path,
     axes: &[Axis],
     sets: &[String],
     out: &Path,
     jobs: usize,
+    draws: usize,
 ) -> Result<PathBuf> {
-    if axes.is_empty() {
-        bail!("isph sweep needs at least one --vary key=v1,v2,...");
+    if draws == 0 {
+        bail!("--draws must be at least 1");
     }
-    // Check every point before running any, so a typo fails at once.
+    if axes.is_empty() && draws == 1 {
+        bail!("isph sweep needs at least one --vary key=v1,v2,... (or --draws N of the case)");
+    }
     let points = grid(axes);
-    for point in &points {
-        let all: Vec<String> = sets.iter().chain(point).cloned().collect();
-        crate::case::load(case, &all).with_context(|| format!("grid point {point:?}"))?;
-    }
+    let runs = plan(case, &points, sets, out, draws)?;
     std::fs::create_dir_all(out)?;
     let exe = std::env::current_exe()?;
     let threads_each = (std::thread::available_parallelism().map_or(1, |n| n.get()) / jobs).max(1);
@@ -136,44 +235,43 @@ pub fn sweep(
                         *n += 1;
                         k
                     };
-                    let Some(point) = points.get(k) else { break };
-                    let dir = out.join(label(point));
+                    let Some(run) = runs.get(k) else { break };
                     let mut cmd = Command::new(&exe);
                     cmd.arg("run")
                         .arg(case)
                         .arg("--out")
-                        .arg(&dir)
+                        .arg(&run.dir)
                         .arg("--force")
                         .arg("--quiet")
                         .env("RAYON_NUM_THREADS", threads_each.to_string());
-                    for s in sets.iter().chain(point) {
+                    for s in &run.sets {
                         cmd.arg("--set").arg(s);
                     }
-                    eprintln!("sweep: [{}/{}] {}", k + 1, points.len(), point.join(" "));
+                    let what = run.sets[sets.len()..].join(" ");
+                    eprintln!("sweep: [{}/{}] {what}", k + 1, runs.len());
                     let ok = cmd
                         .stdout(std::process::Stdio::null())
                         .status()
                         .is_ok_and(|s| s.success());
                     if !ok {
-                        failures
-                            .lock()
-                            .expect("sweep failures")
-                            .push(point.join(" "));
+                        failures.lock().expect("sweep failures").push(what);
                     }
                 }
             });
         }
     });
-    let rows: Vec<Vec<f64>> = points
+    let rows: Vec<Vec<f64>> = runs
         .iter()
-        .enumerate()
-        .map(|(k, p)| {
-            let mut row = vec![k as f64];
-            row.extend(measurements(&out.join(label(p))));
+        .map(|run| {
+            let mut row = vec![run.point as f64, run.draw as f64];
+            row.extend(measurements(&run.dir));
             row
         })
         .collect();
     write_table(&out.join("sweep.csv"), &COLUMNS, &rows)?;
+    if draws > 1 {
+        write_statistics(&out.join("sweep_stats.csv"), points.len(), &rows)?;
+    }
     let names: String = points
         .iter()
         .enumerate()
@@ -186,20 +284,50 @@ pub fn sweep(
         "grid point",
         "m, m/s",
     )
-    .add("impact mean speed (m/s)", series(3), Style::Points)
-    .add("max run-up (m)", series(4), Style::Points)
-    .add("max η at x = 885 m (m)", series(5), Style::Points)
-    .add("max amplitude (m)", series(6), Style::Points);
+    .add("impact mean speed (m/s)", series(4), Style::Points)
+    .add("max run-up (m)", series(5), Style::Points)
+    .add("max η at x = 885 m (m)", series(6), Style::Points)
+    .add("max amplitude (m)", series(7), Style::Points);
     save_png(&fig, &out.join("sweep.png"))?;
     let failed = failures.into_inner().expect("sweep failures");
     if !failed.is_empty() {
         eprintln!(
-            "sweep: {} run(s) stopped early (their rows hold what they measured): {}",
+            "sweep: {} run(s) stopped early (their rows hold what they measured, and the \
+             statistics leave them out): {}",
             failed.len(),
             failed.join("; ")
         );
     }
     Ok(out.join("sweep.csv"))
+}
+
+/// One row per grid point: its finished draws, then mean, standard deviation, standard error,
+/// minimum and maximum of each summarised measurement over them (runs that stopped early
+/// measured a shorter flow and are left out).
+fn write_statistics(path: &Path, points: usize, rows: &[Vec<f64>]) -> Result<()> {
+    let mut columns = vec!["point".to_string(), "finished_draws".to_string()];
+    for c in SUMMARISED {
+        for stat in ["mean", "sd", "se", "min", "max"] {
+            columns.push(format!("{}_{stat}", COLUMNS[c]));
+        }
+    }
+    let table: Vec<Vec<f64>> = (0..points)
+        .map(|k| {
+            let finished: Vec<&Vec<f64>> = rows
+                .iter()
+                .filter(|r| r[0] == k as f64 && r[2] == 1.0)
+                .collect();
+            let mut row = vec![k as f64, finished.len() as f64];
+            for c in SUMMARISED {
+                let values: Vec<f64> = finished.iter().map(|r| r[c]).collect();
+                row.extend(statistics(&values));
+            }
+            row
+        })
+        .collect();
+    let names: Vec<&str> = columns.iter().map(String::as_str).collect();
+    write_table(path, &names, &table)?;
+    Ok(())
 }
 
 #[cfg(test)]
@@ -219,5 +347,33 @@ mod tests {
         assert!("novalues".parse::<Axis>().is_err());
         assert!("a=1,,2".parse::<Axis>().is_err());
         assert_eq!(label(&g[4]), "a_2__b_y");
+    }
+
+    #[test]
+    fn draws_step_the_cap_both_ways_and_print_short() {
+        let factors: Vec<f64> = (0..5).map(draw_factor).collect();
+        assert_eq!(factors, [1.0, 1.005, 0.995, 1.01, 0.99]);
+        let sets: Vec<String> = (0..5).map(|d| drawn_dt_max(0.002, d)).collect();
+        assert_eq!(
+            sets,
+            [
+                "time.dt_max=0.002",
+                "time.dt_max=0.00201",
+                "time.dt_max=0.00199",
+                "time.dt_max=0.00202",
+                "time.dt_max=0.00198"
+            ]
+        );
+    }
+
+    #[test]
+    fn statistics_skip_missing_values() {
+        let [mean, sd, se, min, max] = statistics(&[1.0, f64::NAN, 3.0, 5.0]);
+        assert_eq!((mean, sd, min, max), (3.0, 2.0, 1.0, 5.0));
+        assert!((se - 2.0 / 3f64.sqrt()).abs() < 1e-15);
+        let one = statistics(&[4.0]);
+        assert_eq!((one[0], one[3], one[4]), (4.0, 4.0, 4.0));
+        assert!(one[1].is_nan());
+        assert!(statistics(&[f64::NAN]).iter().all(|x| x.is_nan()));
     }
 }

@@ -391,6 +391,62 @@ fn report_and_sweep_refuse_what_they_cannot_do() {
 }
 
 #[test]
+fn sweep_draws_scale_the_cap_and_summarise_each_point() {
+    let out = temp("draws");
+    let o = isph(&[
+        "sweep",
+        "cases/hydrostatic.toml",
+        "--draws",
+        "3",
+        "--set",
+        "time.end=0.004",
+        "--set",
+        "time.dt_max=0.0005",
+        "--out",
+        out.to_str().unwrap(),
+        "--jobs",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for (d, dt_max) in [(0, 0.0005), (1, 0.0005025), (2, 0.0004975)] {
+        let case: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(format!("draw_{d}/case.json"))).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(case["time"]["dt_max"].as_f64(), Some(dt_max), "draw {d}");
+    }
+    let table = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let draws: Vec<&str> = table
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    assert_eq!(draws, ["0", "1", "2"]);
+    let stats = std::fs::read_to_string(out.join("sweep_stats.csv")).unwrap();
+    let lines: Vec<&str> = stats.lines().collect();
+    assert_eq!(lines.len(), 2, "{stats}");
+    assert!(lines[0].starts_with("point,finished_draws,impact_mean_speed_m_s_mean,"));
+    assert!(lines[1].starts_with("0,3,"), "{stats}");
+    // The draws are the cap's own axis: it cannot also be varied.
+    let o = isph(&[
+        "sweep",
+        "cases/hydrostatic.toml",
+        "--vary",
+        "time.dt_max=0.001,0.002",
+        "--draws",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--draws"),
+        "{}",
+        stderr(&o)
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
 fn ctrl_c_ends_the_run_cleanly_with_a_frame_and_a_summary() {
     let out = temp("interrupt");
     let child = Command::new(env!("CARGO_BIN_EXE_isph"))
