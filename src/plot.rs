@@ -28,6 +28,8 @@ const MARGIN: f64 = 0.05;
 const FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 const FONT_FAMILY: &str = "sans-serif";
 
+pub mod table;
+
 /// Distinct series colours (a colour-blind-friendly qualitative palette).
 const COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
@@ -250,6 +252,15 @@ fn temp_path_for(path: &Path) -> PathBuf {
 /// directory and renamed onto `path`, so readers never see a partial file. The parent directory
 /// is created if needed.
 pub fn save_png(fig: &Figure, path: &Path) -> anyhow::Result<()> {
+    save_atomically(path, |tmp| render(fig, tmp))
+}
+
+/// Draws a PNG with `draw` into a temporary sibling of `path` and renames it onto `path`
+/// (creating the directory), with the embedded font registered first.
+fn save_atomically(
+    path: &Path,
+    draw: impl FnOnce(&Path) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
     ensure_font()?;
     if path.file_name().is_none() {
         return Err(anyhow!("plot path {} has no file name", path.display()));
@@ -259,7 +270,7 @@ pub fn save_png(fig: &Figure, path: &Path) -> anyhow::Result<()> {
             .with_context(|| format!("creating directory {}", dir.display()))?;
     }
     let tmp = temp_path_for(path);
-    let result = render(fig, &tmp).and_then(|()| {
+    let result = draw(&tmp).and_then(|()| {
         std::fs::rename(&tmp, path)
             .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
     });

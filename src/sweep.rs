@@ -8,7 +8,7 @@
 //! draws' mean, standard deviation and standard error go to `sweep_stats.csv`.
 
 use crate::output::write_table;
-use crate::plot::{Figure, Style, save_png};
+use crate::plot::table::save_table_png;
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -202,8 +202,8 @@ fn plan(
 }
 
 /// Runs the grid with up to `jobs` runs at once, `draws` runs a point, and writes `out/sweep.csv`
-/// (one row per run; `out/points.txt` names each point's settings), `out/sweep.png` and, with
-/// more than one draw, `out/sweep_stats.csv` (one row per point).
+/// (one row per run; `out/points.txt` names each point's settings), `out/sweep.png` (a table,
+/// one row per point) and, with more than one draw, `out/sweep_stats.csv` (one row per point).
 pub fn sweep(
     case: &Path,
     axes: &[Axis],
@@ -269,8 +269,9 @@ pub fn sweep(
         })
         .collect();
     write_table(&out.join("sweep.csv"), &COLUMNS, &rows)?;
+    let summaries = summarise(points.len(), &rows);
     if draws > 1 {
-        write_statistics(&out.join("sweep_stats.csv"), points.len(), &rows)?;
+        write_statistics(&out.join("sweep_stats.csv"), &summaries)?;
     }
     let names: String = points
         .iter()
@@ -278,17 +279,7 @@ pub fn sweep(
         .map(|(k, p)| format!("{k} {}\n", p.join(" ")))
         .collect();
     crate::output::write_atomic(&out.join("points.txt"), names.as_bytes())?;
-    let series = |c: usize| rows.iter().map(|r| (r[0], r[c])).collect::<Vec<_>>();
-    let fig = Figure::new(
-        format!("sweep of {} (points: points.txt)", case.display()),
-        "grid point",
-        "m, m/s",
-    )
-    .add("impact mean speed (m/s)", series(4), Style::Points)
-    .add("max run-up (m)", series(5), Style::Points)
-    .add("max η at x = 885 m (m)", series(6), Style::Points)
-    .add("max amplitude (m)", series(7), Style::Points);
-    save_png(&fig, &out.join("sweep.png"))?;
+    write_table_png(case, &points, &summaries, draws, &out.join("sweep.png"))?;
     let failed = failures.into_inner().expect("sweep failures");
     if !failed.is_empty() {
         eprintln!(
@@ -301,33 +292,129 @@ pub fn sweep(
     Ok(out.join("sweep.csv"))
 }
 
-/// One row per grid point: its finished draws, then mean, standard deviation, standard error,
-/// minimum and maximum of each summarised measurement over them (runs that stopped early
-/// measured a shorter flow and are left out).
-fn write_statistics(path: &Path, points: usize, rows: &[Vec<f64>]) -> Result<()> {
+/// The draws of one grid point: how many ran and finished, and the statistics of each
+/// summarised measurement over the finished ones (runs that stopped early measured a shorter
+/// flow and are left out), or of the point's one run, finished or not, as its row shows it.
+struct PointSummary {
+    runs: usize,
+    finished: usize,
+    stats: Vec<[f64; 5]>,
+}
+
+fn summarise(points: usize, rows: &[Vec<f64>]) -> Vec<PointSummary> {
+    (0..points)
+        .map(|k| {
+            let of_point: Vec<&Vec<f64>> = rows.iter().filter(|r| r[0] == k as f64).collect();
+            let finished: Vec<&&Vec<f64>> = of_point.iter().filter(|r| r[2] == 1.0).collect();
+            let counted: Vec<&&Vec<f64>> = if of_point.len() == 1 {
+                of_point.iter().collect()
+            } else {
+                finished.clone()
+            };
+            let stats = SUMMARISED
+                .map(|c| statistics(&counted.iter().map(|r| r[c]).collect::<Vec<_>>()))
+                .collect();
+            PointSummary {
+                runs: of_point.len(),
+                finished: finished.len(),
+                stats,
+            }
+        })
+        .collect()
+}
+
+/// `sweep_stats.csv`: one row per grid point, its finished draws, then mean, standard
+/// deviation, standard error, minimum and maximum of each summarised measurement.
+fn write_statistics(path: &Path, summaries: &[PointSummary]) -> Result<()> {
     let mut columns = vec!["point".to_string(), "finished_draws".to_string()];
     for c in SUMMARISED {
         for stat in ["mean", "sd", "se", "min", "max"] {
             columns.push(format!("{}_{stat}", COLUMNS[c]));
         }
     }
-    let table: Vec<Vec<f64>> = (0..points)
-        .map(|k| {
-            let finished: Vec<&Vec<f64>> = rows
-                .iter()
-                .filter(|r| r[0] == k as f64 && r[2] == 1.0)
-                .collect();
-            let mut row = vec![k as f64, finished.len() as f64];
-            for c in SUMMARISED {
-                let values: Vec<f64> = finished.iter().map(|r| r[c]).collect();
-                row.extend(statistics(&values));
-            }
+    let table: Vec<Vec<f64>> = summaries
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let mut row = vec![k as f64, s.finished as f64];
+            row.extend(s.stats.iter().flatten());
             row
         })
         .collect();
     let names: Vec<&str> = columns.iter().map(String::as_str).collect();
     write_table(path, &names, &table)?;
     Ok(())
+}
+
+/// Headings of `sweep.png`'s measurement columns, in `SUMMARISED` order, with the decimals
+/// each is shown to.
+const TABLE_COLUMNS: [(&str, usize); 6] = [
+    ("impact, mean (m/s)", 1),
+    ("run-up (m)", 0),
+    ("η at x = 885 m (m)", 0),
+    ("max amplitude (m)", 0),
+    ("entry thickness (m)", 0),
+    ("run-up, clumps (m)", 0),
+];
+
+/// One measurement's cell: the value of a single run, or with draws mean ± standard error
+/// (min–max); a dash where nothing was measured.
+fn table_cell(stats: &[f64; 5], runs: usize, decimals: usize) -> String {
+    let [mean, _, se, min, max] = *stats;
+    if !mean.is_finite() {
+        "–".to_string()
+    } else if runs == 1 || !se.is_finite() {
+        format!("{mean:.decimals$}")
+    } else {
+        format!("{mean:.decimals$} ± {se:.decimals$} ({min:.decimals$}–{max:.decimals$})")
+    }
+}
+
+/// `sweep.png`: a table of every grid point, its settings, its finished runs and its
+/// measurements.
+fn write_table_png(
+    case: &Path,
+    points: &[Vec<String>],
+    summaries: &[PointSummary],
+    draws: usize,
+    path: &Path,
+) -> Result<()> {
+    let mut header = vec![
+        "point".to_string(),
+        "settings".to_string(),
+        "finished".to_string(),
+    ];
+    header.extend(TABLE_COLUMNS.iter().map(|(name, _)| name.to_string()));
+    let rows: Vec<Vec<String>> = points
+        .iter()
+        .zip(summaries)
+        .enumerate()
+        .map(|(k, (point, s))| {
+            let settings = if point.is_empty() {
+                "the case as it is".to_string()
+            } else {
+                point.join(" ")
+            };
+            let mut row = vec![
+                k.to_string(),
+                settings,
+                format!("{}/{}", s.finished, s.runs),
+            ];
+            for (stats, (_, decimals)) in s.stats.iter().zip(TABLE_COLUMNS) {
+                row.push(table_cell(stats, s.runs, decimals));
+            }
+            row
+        })
+        .collect();
+    let title = if draws > 1 {
+        format!(
+            "isph sweep of {}: {draws} draws a point, mean ± standard error (min–max) over the finished ones",
+            case.display()
+        )
+    } else {
+        format!("isph sweep of {}", case.display())
+    };
+    save_table_png(&title, &header, &rows, path)
 }
 
 #[cfg(test)]
@@ -375,5 +462,45 @@ mod tests {
         assert_eq!((one[0], one[3], one[4]), (4.0, 4.0, 4.0));
         assert!(one[1].is_nan());
         assert!(statistics(&[f64::NAN]).iter().all(|x| x.is_nan()));
+    }
+
+    #[test]
+    fn table_cells_show_one_run_or_the_draws_spread() {
+        let rows = vec![
+            // point, draw, finished, wall, impact, run-up, η, amplitude, entry, clumps
+            vec![0.0, 0.0, 1.0, 9.0, 111.3, 652.0, 332.0, 433.0, 94.0, 721.0],
+            vec![0.0, 1.0, 1.0, 9.0, 111.3, 587.0, 428.0, 432.0, 94.0, 645.0],
+            vec![0.0, 2.0, 0.0, 9.0, 111.3, 20.0, 36.0, 446.0, 94.0, 20.0],
+            vec![
+                1.0,
+                0.0,
+                0.0,
+                9.0,
+                113.0,
+                525.0,
+                f64::NAN,
+                379.0,
+                90.0,
+                600.0,
+            ],
+        ];
+        let s = summarise(2, &rows);
+        assert_eq!(
+            (s[0].runs, s[0].finished, s[1].runs, s[1].finished),
+            (3, 2, 1, 0)
+        );
+        // The run that stopped early is left out of the draws, kept where it is the only run.
+        assert_eq!(table_cell(&s[0].stats[1], 3, 0), "620 ± 32 (587–652)");
+        assert_eq!(table_cell(&s[1].stats[1], 1, 0), "525");
+        assert_eq!(table_cell(&s[1].stats[2], 1, 0), "–");
+        assert_eq!(
+            table_cell(&s[0].stats[0], 3, 1),
+            "111.3 ± 0.0 (111.3–111.3)"
+        );
+        let path = std::env::temp_dir().join(format!("isph-sweep-{}.png", std::process::id()));
+        let points = vec![vec!["a=1".to_string()], vec!["a=2".to_string()]];
+        write_table_png(Path::new("cases/x.toml"), &points, &s, 3, &path).unwrap();
+        assert!(std::fs::metadata(&path).unwrap().len() > 1000);
+        std::fs::remove_file(&path).unwrap();
     }
 }
