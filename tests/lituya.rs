@@ -227,6 +227,10 @@ fn lituya_gravity_runs_through_the_impact_into_a_report() {
     assert!(md.contains(&format!(
         "The run reached {reached:.1} s after impact (finished)"
     )));
+    assert!(
+        md.contains("--draws N"),
+        "the report says a run is one draw"
+    );
     assert!(out.join("entry_x-67.png").exists());
     // The energy budget reaches the report: the slide's viscosity only takes energy away.
     assert!(

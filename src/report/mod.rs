@@ -471,6 +471,13 @@ fn write_markdown(dir: &Path, r: &Report) -> Result<()> {
              (`summary.json`).\n",
             run.reached_after_impact_s, run.runaway_resets, run.escaped_particles
         );
+        let _ = writeln!(
+            md,
+            "This run is one draw of the model: where the water splashes, runs that differ only \
+             in the rounding of their sums reach run-ups and wave heights some tens of per cent \
+             apart (docs/validation.md). `isph sweep CASE --draws N` runs N draws and tables \
+             their mean and standard error (docs/outputs.md).\n"
+        );
         let e = &run.energy;
         let gj = |j: f64| j * energy_scale_gj(r.froude_scale);
         // Summaries written before the budget existed have none.
