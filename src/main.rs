@@ -86,6 +86,10 @@ enum Command {
         /// rounding differs; their statistics go to sweep_stats.csv.
         #[arg(long, default_value_t = 1)]
         draws: usize,
+        /// Run every point afresh; without it, a run whose folder holds a finished run of the
+        /// same case is kept and an interrupted one continued from its checkpoint.
+        #[arg(long)]
+        rerun: bool,
     },
     /// Write DIR/report.md and figures from a landslide run's probes (isph run does this at the
     /// end of every run with an `impact` probe).
@@ -294,13 +298,14 @@ fn real_main() -> Result<()> {
             out,
             jobs,
             draws,
+            rerun,
         } => {
             let c = case::load(&case, &sets)?;
             let out =
                 out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep_{}", c.name)));
             let jobs =
                 jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            let table = isph::sweep::sweep(&case, &vary, &sets, &out, jobs, draws)?;
+            let table = isph::sweep::sweep(&case, &vary, &sets, &out, jobs, draws, rerun)?;
             println!("{}", table.display());
         }
         Command::Report { dir } => match isph::report::write(&dir)? {

@@ -56,6 +56,8 @@ pub enum RunError {
     Interrupted { time: f64, out: PathBuf },
 }
 
+/// The `error` of `summary.json` when a signal stopped the run (its checkpoint continues it).
+pub const INTERRUPTED: &str = "interrupted by a signal";
 /// Set by SIGINT or SIGTERM; the run loop stops cleanly at the end of the step.
 static STOP_REQUESTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
@@ -577,6 +579,7 @@ pub fn run(
         ));
     };
     progress_bar.finish_and_clear();
+    sim.ensure_pairs().map_err(RunError::Setup)?;
     totals.fill(
         &mut summary,
         &sim.state,
@@ -595,7 +598,7 @@ pub fn run(
                 frames.write(&sim.state, "frame").map_err(io)?;
             }
             summary.frames = frames.count;
-            summary.error = Some("interrupted by a signal".to_string());
+            summary.error = Some(INTERRUPTED.to_string());
             write_summary(&out, &summary).map_err(io)?;
             Err(RunError::Interrupted {
                 time: sim.state.time,

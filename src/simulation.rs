@@ -28,6 +28,20 @@ impl<const D: usize> Simulation<D> {
         Ok(Self { state, ws })
     }
 
+    /// Builds the pair list of the current particles where the workspace holds none for them:
+    /// a run continued from a checkpoint at its end time takes no step that would build it, and
+    /// its totals still sum over the pairs. The particles are not reordered.
+    pub fn ensure_pairs(&mut self) -> Result<(), String> {
+        let p = &self.state.particles;
+        if self.ws.neighbours.pairs.offsets.len() == p.len() + 1 {
+            return Ok(());
+        }
+        self.ws
+            .neighbours
+            .rebuild(&p.position, &p.kind, &self.state.kernel)
+            .map_err(|e| e.to_string())
+    }
+
     /// One step of at most `max_dt`.
     pub fn step(&mut self, max_dt: f64) -> Result<StepStats, StepError> {
         // Run the whole step on a pool thread: the step's many parallel loops then start as local

@@ -156,6 +156,40 @@ pub fn statistics(values: &[f64]) -> [f64; 5] {
     [mean, sd, sd / n.sqrt(), min, max]
 }
 
+/// How a run of the sweep starts when its folder already holds a run of the same case (the
+/// same resolved `case.json`), as when a sweep is run again after it was stopped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Start {
+    /// From t = 0 (no run of the same case there, or `--rerun`).
+    Fresh,
+    /// Kept: it finished, or stopped on an error that running it again would repeat.
+    Kept,
+    /// It was interrupted (a signal, or killed): continued from its checkpoint.
+    Continued,
+}
+
+fn start_of(case: &Path, run: &Run) -> Start {
+    let resolved = crate::case::load(case, &run.sets)
+        .ok()
+        .and_then(|c| serde_json::to_string_pretty(&c).ok());
+    let written = std::fs::read_to_string(run.dir.join("case.json")).ok();
+    if resolved.is_none() || written != resolved {
+        return Start::Fresh;
+    }
+    let summary: serde_json::Value = std::fs::read_to_string(run.dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or(serde_json::Value::Null);
+    if summary["finished"].as_bool() == Some(true) {
+        return Start::Kept;
+    }
+    match summary["error"].as_str() {
+        Some(e) if e != crate::run::INTERRUPTED => Start::Kept,
+        _ if run.dir.join("checkpoint.bin").exists() => Start::Continued,
+        _ => Start::Fresh,
+    }
+}
+
 /// One run of the sweep: its grid point, its draw, its settings and its folder.
 struct Run {
     point: usize,
@@ -204,6 +238,8 @@ fn plan(
 /// Runs the grid with up to `jobs` runs at once, `draws` runs a point, and writes `out/sweep.csv`
 /// (one row per run; `out/points.txt` names each point's settings), `out/sweep.png` (a table,
 /// one row per point) and, with more than one draw, `out/sweep_stats.csv` (one row per point).
+/// Unless `rerun`, a run whose folder holds one of the same case is kept if it finished (or
+/// failed) and continued from its checkpoint if it was interrupted.
 pub fn sweep(
     case: &Path,
     axes: &[Axis],
@@ -211,6 +247,7 @@ pub fn sweep(
     out: &Path,
     jobs: usize,
     draws: usize,
+    rerun: bool,
 ) -> Result<PathBuf> {
     if draws == 0 {
         bail!("--draws must be at least 1");
@@ -236,19 +273,33 @@ pub fn sweep(
                         k
                     };
                     let Some(run) = runs.get(k) else { break };
+                    let what = run.sets[sets.len()..].join(" ");
+                    let start = if rerun {
+                        Start::Fresh
+                    } else {
+                        start_of(case, run)
+                    };
+                    let note = match start {
+                        Start::Fresh => "",
+                        Start::Kept => " (kept from before)",
+                        Start::Continued => " (continued from its checkpoint)",
+                    };
+                    eprintln!("sweep: [{}/{}] {what}{note}", k + 1, runs.len());
+                    if start == Start::Kept {
+                        continue;
+                    }
                     let mut cmd = Command::new(&exe);
-                    cmd.arg("run")
-                        .arg(case)
-                        .arg("--out")
-                        .arg(&run.dir)
-                        .arg("--force")
-                        .arg("--quiet")
+                    cmd.arg("run").arg(case);
+                    if start == Start::Continued {
+                        cmd.arg("--restart").arg(run.dir.join("checkpoint.bin"));
+                    } else {
+                        cmd.arg("--out").arg(&run.dir).arg("--force");
+                    }
+                    cmd.arg("--quiet")
                         .env("RAYON_NUM_THREADS", threads_each.to_string());
                     for s in &run.sets {
                         cmd.arg("--set").arg(s);
                     }
-                    let what = run.sets[sets.len()..].join(" ");
-                    eprintln!("sweep: [{}/{}] {what}", k + 1, runs.len());
                     let ok = cmd
                         .stdout(std::process::Stdio::null())
                         .status()

@@ -427,6 +427,42 @@ fn sweep_draws_scale_the_cap_and_summarise_each_point() {
     assert_eq!(lines.len(), 2, "{stats}");
     assert!(lines[0].starts_with("point,finished_draws,impact_mean_speed_m_s_mean,"));
     assert!(lines[1].starts_with("0,3,"), "{stats}");
+    // Run again in the same folder, the finished runs are kept and an interrupted one goes on
+    // from its checkpoint; with --rerun every run starts afresh.
+    let summary = out.join("draw_1/summary.json");
+    let mut s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    s["finished"] = serde_json::Value::Bool(false);
+    s["error"] = serde_json::Value::String("interrupted by a signal".into());
+    std::fs::write(&summary, serde_json::to_string_pretty(&s).unwrap()).unwrap();
+    let again = |extra: &[&str]| {
+        let mut args = vec![
+            "sweep",
+            "cases/hydrostatic.toml",
+            "--draws",
+            "3",
+            "--set",
+            "time.end=0.004",
+            "--set",
+            "time.dt_max=0.0005",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = isph(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stderr(&o)
+    };
+    let log = again(&[]);
+    assert_eq!(log.matches("(kept from before)").count(), 2, "{log}");
+    assert_eq!(
+        log.matches("(continued from its checkpoint)").count(),
+        1,
+        "{log}"
+    );
+    assert_eq!(summary_of(&out.join("draw_1"))["finished"], true);
+    let log = again(&["--rerun"]);
+    assert!(!log.contains("kept") && !log.contains("continued"), "{log}");
     // The draws are the cap's own axis: it cannot also be varied.
     let o = isph(&[
         "sweep",

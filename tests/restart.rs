@@ -242,5 +242,13 @@ fn checkpoints_of_other_cases_and_damaged_ones_are_refused() {
     let summary: serde_json::Value = serde_json::from_str(&summary).unwrap();
     assert!((summary["simulated_time_s"].as_f64().unwrap() - 0.04).abs() < 1e-12);
     assert_eq!(summary["finished"], true);
+    // Continued at its own end time (as `isph sweep` continues an interrupted run) it takes no
+    // step and finishes again (its totals once panicked on the empty pair list).
+    let o = run(&out, &extra, 2);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let again = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let again: serde_json::Value = serde_json::from_str(&again).unwrap();
+    assert_eq!(again["finished"], true);
+    assert_eq!(again["steps"], summary["steps"]);
     let _ = std::fs::remove_dir_all(&out);
 }
