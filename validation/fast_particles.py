@@ -8,7 +8,7 @@ run's own units; default 6) prints the frame's time, how many there are, and for
 (default 3): speed, position, phase, the free-surface flag, and the fluid and wall/dummy
 neighbours within the kernel support 3h (h from RUN_DIR/case.json). A particle with no
 neighbour at all is a droplet, whose step limit is `time.droplet_cfl`. docs/validation.md
-("The tongue's tip and the Taylor limiter") quotes these. Needs `pip install vtk`.
+("The tongue's tip and the Taylor limiter") quotes these. Numpy only (VTK used if installed).
 """
 
 import argparse

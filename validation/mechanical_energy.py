@@ -7,7 +7,7 @@ For each frame of RUN_DIR/particles/ prints the mean over the fluid particles of
 energy ½|u|² and the potential energy G z (z as the case measures it), their sum in J/kg, and
 where the fastest fluid particle is and how fast; with --support R (the kernel support, 3.9 dx)
 also how many fluid neighbours it has. Flows with free-slip walls and no inflow can only lose
-this energy (docs/validation.md, dam break). Needs `pip install vtk scipy`.
+this energy (docs/validation.md, dam break). Needs `pip install scipy` (VTK used if installed).
 """
 
 import argparse

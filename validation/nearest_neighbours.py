@@ -7,7 +7,7 @@ For each frame of RUN_DIR/particles/ (every K-th; default all) prints the smalle
 5th percentile and the median distance from a fluid particle to its nearest fluid neighbour, in
 units of DX (the case's particles.dx), and how many particles are nearer than DX/2. Particles
 that pair up show here before a run slows down (docs/validation.md, dam break). Needs
-`pip install vtk scipy`.
+`pip install scipy` (VTK used if installed).
 """
 
 import argparse

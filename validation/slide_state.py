@@ -7,7 +7,7 @@ For each frame of RUN_DIR/particles/ (every K-th; default 5) prints, at field sc
 × 675, times and speeds × √675; the run's `report.json` gives the impact time): the time after impact, how many slide particles are fully saturated, the
 median viscosity µ̃ of those (Pa·s, as the solver used it: the `viscosity` array), and the
 median x and speed of the whole slide. docs/validation.md ("Saturation, the blend and the time
-scale") quotes these. The slide is phase 0 in the Lituya cases. Needs `pip install vtk`.
+scale") quotes these. The slide is phase 0 in the Lituya cases. Numpy only (VTK used if installed).
 """
 
 import argparse

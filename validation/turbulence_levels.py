@@ -9,7 +9,7 @@ the eddy viscosity ν_T of the fluid particles of phase N (default 1, the water 
 cases), and the fastest of those particles. With --scale S (the case's `output.froude_scale`,
 675 for the Lituya experiment) the values are also given at field scale: k × S, u' and |u| ×
 √S, ν_T × S^1.5. Whether k-ε's eddy viscosity is of the flow's size, or far above it, shows
-here (docs/validation.md, Lituya Bay). Needs `pip install vtk`.
+here (docs/validation.md, Lituya Bay). Numpy only (VTK used if installed).
 """
 
 import argparse
