@@ -58,6 +58,7 @@ pub enum RunError {
 
 /// The `error` of `summary.json` when a signal stopped the run (its checkpoint continues it).
 pub const INTERRUPTED: &str = "interrupted by a signal";
+
 /// Set by SIGINT or SIGTERM; the run loop stops cleanly at the end of the step.
 static STOP_REQUESTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
