@@ -1,6 +1,9 @@
 //! Reads our .vtu back with VTK itself (Python `vtk`), since a hand-rolled decoder would only
 //! confirm our own reading of the format. `.ci/run` installs VTK and CI (CI=true) requires it;
 //! elsewhere a machine without it skips these tests with a note (`pip install vtk` to run them).
+//! The frame scripts of `validation/` also read frames without VTK (`vtu_frames.py` decodes the
+//! base64 arrays with numpy alone), and must give back exactly the values written; numpy is
+//! required under CI likewise.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -39,6 +42,35 @@ fn vtk_available() -> bool {
         "`python3 -c \"import vtk\"` failed under CI: .ci/run must install it (pip install vtk)"
     );
 }
+
+fn numpy_available() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import numpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok && std::env::var("CI").is_ok() {
+        panic!("`python3 -c \"import numpy\"` failed under CI: .ci/run must install it");
+    }
+    if !ok {
+        eprintln!(
+            "note: python3 `numpy` is not installed, so the frame scripts' reader is not tested"
+        );
+    }
+    ok
+}
+
+/// Reads the frame with the scripts' numpy path and prints every array (`repr` of a float is
+/// its shortest exact form, which Rust parses back to the same bits).
+const NUMPY_READER: &str = r#"
+import sys
+sys.path.insert(0, "validation")
+from vtu_frames import frame_arrays_numpy
+a = frame_arrays_numpy(sys.argv[1], ["velocity", "pressure", "kind", "free_surface", "id"])
+for name in ["position", "velocity", "pressure"]:
+    print(name, " ".join(repr(float(x)) for x in a[name].ravel()))
+for name in ["kind", "free_surface", "id"]:
+    print(name, " ".join(str(int(x)) for x in a[name]))
+"#;
 
 const READER: &str = r#"
 import json, sys, vtk
@@ -193,6 +225,47 @@ fn vtu_reads_back_in_vtk() {
         assert_close(&v["id"][0][i][0], i as f64);
         assert_close(&v["extra"][0][i][0], extra[i]);
     }
+}
+
+#[test]
+fn frame_scripts_decode_isph_frames_with_numpy_alone() {
+    if !numpy_available() {
+        return;
+    }
+    let p = build_particles();
+    let dir = scratch_dir("numpy-frame");
+    let path = dir.join("frame_0000.vtu");
+    write_particles(&path, &p, &[]).unwrap();
+    let out = Command::new("python3")
+        .args(["-c", NUMPY_READER])
+        .arg(&path)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("running python3");
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let line = |name: &str| -> Vec<String> {
+        let l = text
+            .lines()
+            .find(|l| l.split(' ').next() == Some(name))
+            .unwrap_or_else(|| panic!("no {name} in {text}"));
+        l.split(' ').skip(1).map(String::from).collect()
+    };
+    let floats =
+        |name: &str| -> Vec<f64> { line(name).iter().map(|s| s.parse().unwrap()).collect() };
+    let positions: Vec<f64> = p.position.iter().flat_map(|x| [x[0], x[1]]).collect();
+    assert_eq!(floats("position"), positions);
+    let velocity: Vec<f64> = p.velocity.iter().flat_map(|v| [v[0], v[1], 0.0]).collect();
+    assert_eq!(floats("velocity"), velocity);
+    assert_eq!(floats("pressure"), p.pressure);
+    assert_eq!(line("kind"), ["0", "0", "1", "2", "0"]);
+    assert_eq!(line("free_surface"), ["0", "0", "0", "0", "1"]);
+    assert_eq!(line("id"), ["0", "1", "2", "3", "4"]);
 }
 
 #[test]
