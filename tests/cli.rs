@@ -393,21 +393,26 @@ fn report_and_sweep_refuse_what_they_cannot_do() {
 #[test]
 fn sweep_draws_scale_the_cap_and_summarise_each_point() {
     let out = temp("draws");
-    let o = isph(&[
-        "sweep",
-        "cases/hydrostatic.toml",
-        "--draws",
-        "3",
-        "--set",
-        "time.end=0.004",
-        "--set",
-        "time.dt_max=0.0005",
-        "--out",
-        out.to_str().unwrap(),
-        "--jobs",
-        "2",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    // Three draws of a short still-water run; returns what the sweep printed.
+    let sweep = |extra: &[&str]| {
+        let mut args = vec![
+            "sweep",
+            "cases/hydrostatic.toml",
+            "--draws",
+            "3",
+            "--set",
+            "time.end=0.004",
+            "--set",
+            "time.dt_max=0.0005",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = isph(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stderr(&o)
+    };
+    sweep(&["--jobs", "2"]);
     for (d, dt_max) in [(0, 0.0005), (1, 0.0005025), (2, 0.0004975)] {
         let case: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(out.join(format!("draw_{d}/case.json"))).unwrap(),
@@ -435,25 +440,7 @@ fn sweep_draws_scale_the_cap_and_summarise_each_point() {
     s["finished"] = serde_json::Value::Bool(false);
     s["error"] = serde_json::Value::String("interrupted by a signal".into());
     std::fs::write(&summary, serde_json::to_string_pretty(&s).unwrap()).unwrap();
-    let again = |extra: &[&str]| {
-        let mut args = vec![
-            "sweep",
-            "cases/hydrostatic.toml",
-            "--draws",
-            "3",
-            "--set",
-            "time.end=0.004",
-            "--set",
-            "time.dt_max=0.0005",
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        let o = isph(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        stderr(&o)
-    };
-    let log = again(&[]);
+    let log = sweep(&[]);
     assert_eq!(log.matches("(kept from before)").count(), 2, "{log}");
     assert_eq!(
         log.matches("(continued from its checkpoint)").count(),
@@ -461,7 +448,7 @@ fn sweep_draws_scale_the_cap_and_summarise_each_point() {
         "{log}"
     );
     assert_eq!(summary_of(&out.join("draw_1"))["finished"], true);
-    let log = again(&["--rerun"]);
+    let log = sweep(&["--rerun"]);
     assert!(!log.contains("kept") && !log.contains("continued"), "{log}");
     // The draws are the cap's own axis: it cannot also be varied.
     let o = isph(&[
