@@ -12,6 +12,8 @@ const TITLE_PX: u32 = 17;
 const ROW_PX: u32 = 24;
 const PAD_PX: u32 = 10;
 const MARGIN_PX: u32 = 16;
+/// From a row's top to its text's, which centres the text in the row.
+const TEXT_TOP_PX: u32 = (ROW_PX - FONT_PX) / 2;
 const HEADER_FILL: RGBColor = RGBColor(222, 226, 232);
 const STRIPE_FILL: RGBColor = RGBColor(244, 246, 248);
 
@@ -80,8 +82,7 @@ pub fn save_table_png(
             }
             let mut x = MARGIN_PX;
             for (cell, w) in cells.iter().zip(&widths) {
-                let baseline_gap = (ROW_PX - FONT_PX) / 2;
-                root.draw_text(cell, &style, at(x + PAD_PX, y + baseline_gap))
+                root.draw_text(cell, &style, at(x + PAD_PX, y + TEXT_TOP_PX))
                     .map_err(draw_err)?;
                 x += w;
             }
