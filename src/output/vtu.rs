@@ -244,8 +244,9 @@ fn pad3<const D: usize>(x: &[f64; D]) -> [f64; 3] {
 const CHUNK_BYTES: usize = 1 << 15;
 
 /// One DataArray: the UInt64 byte count followed by the little-endian values, base64-encoded
-/// as one stream (VTK's layout for uncompressed binary with `header_type="UInt64"`). Every
-/// value has `comps` components, so the count is the iterator's length times N bytes.
+/// as one stream (VTK's layout for uncompressed binary with `header_type="UInt64"`). `values`
+/// runs over every component of every point (`comps` a point); the byte count is their number
+/// times N, counted on a clone of the iterator before the values are written.
 fn data_array<T, const N: usize>(
     out: &mut dyn Write,
     ty: &str,
